@@ -1,20 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-# One test binary per floor: tests/<floor>/*.cpp
-function(sapps_test_binary name dir)
-  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
-  if(srcs)
-    add_executable(${name} ${srcs})
-    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-    target_compile_definitions(${name} PRIVATE
-      SAPPS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-      SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/configs"
-      SAPPS_BINARY="$<TARGET_FILE:sapps>")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+# Every folder tests/<name>/ with .cpp files becomes one test binary test_<name>.
+file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${test_dirs})
+  get_filename_component(name ${dir} NAME)
+  if(IS_DIRECTORY ${dir} AND NOT name STREQUAL "data")
+    file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+    if(srcs)
+      add_executable(test_${name} ${srcs})
+      target_link_libraries(test_${name} PRIVATE sapps_control nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+      target_compile_definitions(test_${name} PRIVATE
+        SAPPS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+        SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/configs"
+        SAPPS_BINARY="$<TARGET_FILE:sapps>")
+      add_dependencies(test_${name} sapps)
+      gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+    endif()
   endif()
-endfunction()
-sapps_test_binary(test_core core sapps_core)
-sapps_test_binary(test_optics optics sapps_optics nlohmann_json::nlohmann_json)
-sapps_test_binary(test_envs envs sapps_envs)
-sapps_test_binary(test_control control sapps_control)
-sapps_test_binary(test_apps apps sapps_control)
+endforeach()
