@@ -11,7 +11,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # Portable baseline for this project's machines; never -march=native in committed flags.
 set(SAPPS_ARCH_FLAGS -mavx2 -mfma)
-add_compile_options(-Wall -Wextra ${SAPPS_ARCH_FLAGS})
+add_compile_options(-Wall -Wextra ${SAPPS_ARCH_FLAGS} -fopenmp-simd)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3")
 
 option(SAPPS_BUILD_TESTS "Build the GoogleTest suite" ON)

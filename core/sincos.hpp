@@ -35,7 +35,7 @@ inline void sincos_turns(Real t, Real& sin_out, Real& cos_out) {
     c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 + x2 * (1.0 / 479001600.0 + x2 * (-1.0 / 87178291200.0 + x2 * (1.0 / 20922789888000.0))))))));
   }
   // Rotate by q quarter turns: (sin, cos) -> q mod 4 of {(s,c), (c,-s), (-s,-c), (-c,s)}.
-  const int64_t qi = int64_t(q);
+  const int32_t qi = int32_t(q);  // |t| < 2^29 turns; int32 keeps the loop vectorisable
   const bool swap = qi & 1;
   const Real sign_s = (qi & 2) ? Real(-1) : Real(1);
   const Real sign_c = ((qi + 1) & 2) ? Real(-1) : Real(1);

@@ -52,3 +52,59 @@ std::vector<std::vector<double>> zernike_basis(const Grid& grid, int count, doub
 }
 
 }  // namespace sapps
+
+namespace sapps {
+namespace {
+struct Poly2 {
+  int d;
+  std::vector<double> c;  // c[a*(d+1)+b] · x^a y^b
+  explicit Poly2(int degree) : d(degree), c(size_t(degree + 1) * (degree + 1), 0.0) {}
+  double& at(int a, int b) { return c[a * (d + 1) + b]; }
+  double at(int a, int b) const { return c[a * (d + 1) + b]; }
+};
+Poly2 multiply(const Poly2& p, const Poly2& q, int degree) {
+  Poly2 r(degree);
+  for (int a = 0; a <= p.d; ++a)
+    for (int b = 0; b <= p.d; ++b)
+      for (int e = 0; e <= q.d; ++e)
+        for (int f = 0; f <= q.d; ++f)
+          if (p.at(a, b) != 0 && q.at(e, f) != 0 && a + e <= degree && b + f <= degree) r.at(a + e, b + f) += p.at(a, b) * q.at(e, f);
+  return r;
+}
+}  // namespace
+
+std::vector<double> zernike_polynomial(int j, int degree) {
+  const auto [n, m] = noll_to_nm(j);
+  if (degree < n) throw InputError("zernike_polynomial: degree " + std::to_string(degree) + " < radial order " + std::to_string(n));
+  const int am = std::abs(m);
+  // (x + i y)^|m| = Σ_k C(|m|, k) x^(|m|-k) (i y)^k: real part for cos, imaginary part for sin.
+  Poly2 angular(degree);
+  for (int k = 0; k <= am; ++k) {
+    const double binom = std::tgamma(am + 1) / (std::tgamma(k + 1) * std::tgamma(am - k + 1));
+    const int ipow = k % 4;  // i^k: 1, i, -1, -i
+    double re = 0, im = 0;
+    if (ipow == 0) re = 1;
+    if (ipow == 1) im = 1;
+    if (ipow == 2) re = -1;
+    if (ipow == 3) im = -1;
+    angular.at(am - k, k) += binom * (m >= 0 ? re : im);
+  }
+  Poly2 r2(degree);  // x² + y²
+  if (degree >= 2) {
+    r2.at(2, 0) = 1;
+    r2.at(0, 2) = 1;
+  }
+  Poly2 result(degree);
+  for (int k = 0; k <= (n - am) / 2; ++k) {
+    const double c = ((k % 2) ? -1.0 : 1.0) * std::tgamma(n - k + 1) /
+                     (std::tgamma(k + 1) * std::tgamma((n + am) / 2 - k + 1) * std::tgamma((n - am) / 2 - k + 1));
+    const int p = (n - 2 * k - am) / 2;  // power of (x² + y²)
+    Poly2 term = angular;
+    for (int i = 0; i < p; ++i) term = multiply(term, r2, degree);
+    for (size_t i = 0; i < term.c.size(); ++i) result.c[i] += c * term.c[i];
+  }
+  const double norm = std::sqrt(n + 1.0) * (m == 0 ? 1.0 : std::sqrt(2.0));
+  for (double& v : result.c) v *= norm;
+  return result.c;
+}
+}  // namespace sapps

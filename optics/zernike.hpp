@@ -18,3 +18,9 @@ double zernike_value(int j, double x, double y, double diameter);
 std::vector<std::vector<double>> zernike_basis(const Grid& grid, int count, double diameter, int first = 1);
 
 }  // namespace sapps
+
+namespace sapps {
+// Noll mode j on the unit disk as a polynomial in (x, y): coefficients c[a*(degree+1)+b] of x^a y^b,
+// degree >= n(j). Exact (integer binomial expansion), for the fast mirror-surface evaluation.
+std::vector<double> zernike_polynomial(int j, int degree);
+}  // namespace sapps
