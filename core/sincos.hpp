@@ -36,11 +36,12 @@ inline void sincos_turns(Real t, Real& sin_out, Real& cos_out) {
   }
   // Rotate by q quarter turns: (sin, cos) -> q mod 4 of {(s,c), (c,-s), (-s,-c), (-c,s)}.
   const int32_t qi = int32_t(q);  // |t| < 2^29 turns; int32 keeps the loop vectorisable
-  const bool swap = qi & 1;
-  const Real sign_s = (qi & 2) ? Real(-1) : Real(1);
-  const Real sign_c = ((qi + 1) & 2) ? Real(-1) : Real(1);
-  sin_out = sign_s * (swap ? c : s);
-  cos_out = sign_c * (swap ? s : c);
+  // Arithmetic selects (no branches, so the caller's loop vectorises).
+  const Real swap = Real(qi & 1);
+  const Real sign_s = Real(1 - 2 * ((qi >> 1) & 1));
+  const Real sign_c = Real(1 - 2 * (((qi + 1) >> 1) & 1));
+  sin_out = sign_s * (swap * c + (Real(1) - swap) * s);  // exact: one term is multiplied by 0
+  cos_out = sign_c * (swap * s + (Real(1) - swap) * c);
 }
 
 }  // namespace sapps

@@ -130,12 +130,13 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
   distinct_abs(sample_y_, vy, sy_index_, sy_sign_);
   nux_ = int(ux.size());
   nvy_ = int(vy.size());
-  tx_cos_.assign(size_t(nux_) * half_, Real(0));
-  tx_sin_.assign(size_t(nux_) * half_, Real(0));
+  const int hp = round_up8(half_);  // tables are padded with zeros to whole lanes
+  tx_cos_.assign(size_t(nux_) * hp, Real(0));
+  tx_sin_.assign(size_t(nux_) * hp, Real(0));
   for (int u = 0; u < nux_; ++u)
     for (int col = 0; col < half_; ++col) {
-      tx_cos_[u * half_ + col] = Real(std::cos(a * xq[col] * ux[u]));
-      tx_sin_[u * half_ + col] = Real(std::sin(a * xq[col] * ux[u]));
+      tx_cos_[u * hp + col] = Real(std::cos(a * xq[col] * ux[u]));
+      tx_sin_[u * hp + col] = Real(std::sin(a * xq[col] * ux[u]));
     }
   ty_cos_.assign(size_t(nvy_) * half_, 0);
   ty_sin_.assign(size_t(nvy_) * half_, 0);
@@ -148,50 +149,62 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
 
   degree_ = spec.polynomial_degree;
   const int np = degree_ + 1;
-  xpow_.assign(size_t(np) * half_, Real(0));
+  if (degree_ > 15) throw InputError("pupil readout: polynomial degree above 15");
+  xpow_.assign(size_t(np) * hp, Real(0));
   ypow_.assign(size_t(np) * half_, 0);
   for (int p = 0; p < np; ++p)
     for (int k = 0; k < half_; ++k) {
-      xpow_[p * half_ + k] = Real(std::pow(xq[k] / spec.polynomial_radius, p));
+      xpow_[p * hp + k] = Real(std::pow(xq[k] / spec.polynomial_radius, p));
       ypow_[p * half_ + k] = std::pow(xq[k] / spec.polynomial_radius, p);
     }
 }
 
+namespace {
+// Lane-wise partial sums: 8 independent accumulators per quantity, so that the loops vectorise
+// without reassociation and the horizontal sums happen once per evaluation, not once per row.
+constexpr int kLanes = 8;
+}  // namespace
+
 template <typename Real>
 void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const double* poly, ReadoutResult& out) const {
   const int h = half_, n = n_;
+  const int hp = round_up8(h);
   const Real inv2pi = Real(1.0 / (2 * M_PI));
-  // Row scratch: phases in turns of the 4 mirror pixels, then the 4 folded fields (re, im).
+  // Row scratch: phases in turns of the 4 mirror pixels, the 4 folded fields (re, im), polynomial parts.
   thread_local AlignedVector<Real> scratch;
-  scratch.resize(size_t(16) * h);
-  Real* t[4] = {scratch.data(), scratch.data() + h, scratch.data() + 2 * h, scratch.data() + 3 * h};
+  scratch.resize(size_t(16) * hp);
+  Real* t[4];
   Real* fre[4];
   Real* fim[4];
   for (int c = 0; c < 4; ++c) {
-    fre[c] = scratch.data() + (4 + 2 * c) * h;
-    fim[c] = scratch.data() + (5 + 2 * c) * h;
+    t[c] = scratch.data() + c * hp;
+    fre[c] = scratch.data() + (4 + 2 * c) * hp;
+    fim[c] = scratch.data() + (5 + 2 * c) * hp;
   }
-  Real* even_p = scratch.data() + 12 * h;
-  Real* odd_p = scratch.data() + 13 * h;
-  Real* even_m = scratch.data() + 14 * h;
-  Real* odd_m = scratch.data() + 15 * h;
+  Real* even_p = scratch.data() + 12 * hp;
+  Real* odd_p = scratch.data() + 13 * hp;
+  Real* even_m = scratch.data() + 14 * hp;
+  Real* odd_m = scratch.data() + 15 * hp;
 
   const int nd = int(dense_.size());
-  std::vector<double> acc(2 * size_t(nd), 0.0);
+  thread_local std::vector<double> acc, sep;
+  acc.assign(2 * size_t(nd) * kLanes, 0.0);                 // [k][re/im][lane]
   const int ns = 4 * nux_ * nvy_;
-  std::vector<double> sep(2 * size_t(ns), 0.0);  // [cls][u][v] re, im
-  std::vector<double> row_sums(8 * size_t(nux_));
+  sep.assign(2 * size_t(ns) * kLanes, 0.0);                 // [cls][u][v][re/im][lane]
+  thread_local AlignedVector<Real> row_sums;
+  row_sums.resize(8 * size_t(nux_) * kLanes);                // [u][8 sums][lane]
   const int np = degree_ + 1;
-  std::vector<Real> cy_p(np), cy_m(np);
+  Real cy_p[16], cy_m[16];
 
   for (int r = 0; r < h; ++r) {
     const int len = row_len_[r];
     if (len == 0) continue;
+    const int lp = round_up8(len);  // padded columns carry mask 0 and phase 0
     const int iy_p = h + r, iy_m = h - 1 - r;
     const Real* mask = mask_.data() + row_offset_[r];
 
     // Mirror surface polynomial in turns, split into even and odd parts in x, for +y and -y.
-    for (int col = 0; col < len; ++col) even_p[col] = odd_p[col] = even_m[col] = odd_m[col] = Real(0);
+    for (int col = 0; col < lp; ++col) even_p[col] = odd_p[col] = even_m[col] = odd_m[col] = Real(0);
     if (poly) {
       for (int ia = 0; ia < np; ++ia) {
         double cp = 0, cm = 0;
@@ -204,45 +217,42 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
         cy_m[ia] = Real(cm);
       }
       for (int ia = 0; ia < np; ++ia) {
-        const Real* xp = xpow_.data() + ia * h;
+        const Real* xp = xpow_.data() + ia * hp;
         const Real cp = cy_p[ia], cm = cy_m[ia];
         Real* ep = (ia & 1) ? odd_p : even_p;
         Real* em = (ia & 1) ? odd_m : even_m;
 #pragma omp simd
-        for (int col = 0; col < len; ++col) {
+        for (int col = 0; col < lp; ++col) {
           ep[col] += cp * xp[col];
           em[col] += cm * xp[col];
         }
       }
     }
     // Phase in turns at (+x,+y), (−x,+y), (+x,−y), (−x,−y).
-    {
-      const int base_p = iy_p * n, base_m = iy_m * n;
+#pragma omp simd
+    for (int col = 0; col < lp; ++col) {
+      t[0][col] = even_p[col] + odd_p[col];
+      t[1][col] = even_p[col] - odd_p[col];
+      t[2][col] = even_m[col] + odd_m[col];
+      t[3][col] = even_m[col] - odd_m[col];
+    }
+    for (const Real* map : {screen, extra}) {
+      if (!map) continue;
+      const Real* pp = map + iy_p * n + h;
+      const Real* mp = map + iy_p * n + h - 1;
+      const Real* pm = map + iy_m * n + h;
+      const Real* mm = map + iy_m * n + h - 1;
 #pragma omp simd
       for (int col = 0; col < len; ++col) {
-        t[0][col] = even_p[col] + odd_p[col];
-        t[1][col] = even_p[col] - odd_p[col];
-        t[2][col] = even_m[col] + odd_m[col];
-        t[3][col] = even_m[col] - odd_m[col];
-      }
-      for (const Real* map : {screen, extra}) {
-        if (!map) continue;
-        const Real* pp = map + base_p + h;
-        const Real* mp = map + base_p + h - 1;
-        const Real* pm = map + base_m + h;
-        const Real* mm = map + base_m + h - 1;
-#pragma omp simd
-        for (int col = 0; col < len; ++col) {
-          t[0][col] += pp[col] * inv2pi;
-          t[1][col] += mp[-col] * inv2pi;
-          t[2][col] += pm[col] * inv2pi;
-          t[3][col] += mm[-col] * inv2pi;
-        }
+        t[0][col] += pp[col] * inv2pi;
+        t[1][col] += mp[-col] * inv2pi;
+        t[2][col] += pm[col] * inv2pi;
+        t[3][col] += mm[-col] * inv2pi;
       }
     }
     // Field at the four mirror pixels, folded into parity classes.
 #pragma omp simd
-    for (int col = 0; col < len; ++col) {
+    for (int col = 0; col < lp; ++col) {
       Real s0, c0, s1, c1, s2, c2, s3, c3;
       sincos_turns(t[0][col], s0, c0);
       sincos_turns(t[1][col], s1, c1);
@@ -258,57 +268,88 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
       fre[3][col] = m * (c0 - c1 - c2 + c3);
       fim[3][col] = m * (s0 - s1 - s2 + s3);
     }
-    // Dense kernels (fibre modes).
+    // Dense kernels (fibre modes): lane sums over the row, added to double lanes.
     for (int k = 0; k < nd; ++k) {
       const DenseKernel& kern = dense_[k];
       const Real* w = kern.weights.data() + row_offset_[r];
       const Real* er = fre[kern.cls];
       const Real* ei = fim[kern.cls];
-      Real sr = 0, si = 0;
-#pragma omp simd reduction(+ : sr, si)
-      for (int col = 0; col < len; ++col) {
-        sr += w[col] * er[col];
-        si += w[col] * ei[col];
+      Real sr[kLanes] = {}, si[kLanes] = {};
+      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          sr[l] += w[c0 + l] * er[c0 + l];
+          si[l] += w[c0 + l] * ei[c0 + l];
+        }
       }
-      acc[2 * k] += sr;
-      acc[2 * k + 1] += si;
-    }
-    // Separable samples: row pass over distinct |x|, then the column pass for this row.
-    for (int u = 0; u < nux_; ++u) {
-      const Real* tc = tx_cos_.data() + u * h;
-      const Real* ts = tx_sin_.data() + u * h;
-      Real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
-#pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5, a6, a7)
-      for (int col = 0; col < len; ++col) {
-        a0 += tc[col] * fre[0][col];
-        a1 += tc[col] * fim[0][col];
-        a2 += ts[col] * fre[1][col];
-        a3 += ts[col] * fim[1][col];
-        a4 += tc[col] * fre[2][col];
-        a5 += tc[col] * fim[2][col];
-        a6 += ts[col] * fre[3][col];
-        a7 += ts[col] * fim[3][col];
+      double* a = acc.data() + 2 * kLanes * k;
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        a[l] += sr[l];
+        a[kLanes + l] += si[l];
       }
-      double* rs = row_sums.data() + 8 * u;
-      rs[0] = a0, rs[1] = a1, rs[2] = a2, rs[3] = a3, rs[4] = a4, rs[5] = a5, rs[6] = a6, rs[7] = a7;
+    }
+    // Separable samples: lane-wise row pass over distinct |x|, then the column pass.
+    for (int u = 0; u < nux_; ++u) {
+      const Real* tc = tx_cos_.data() + u * hp;
+      const Real* ts = tx_sin_.data() + u * hp;
+      const Real* __restrict ee_r = fre[0];
+      const Real* __restrict ee_i = fim[0];
+      const Real* __restrict oe_r = fre[1];
+      const Real* __restrict oe_i = fim[1];
+      const Real* __restrict eo_r = fre[2];
+      const Real* __restrict eo_i = fim[2];
+      const Real* __restrict oo_r = fre[3];
+      const Real* __restrict oo_i = fim[3];
+      Real a[8][kLanes] = {};  // local, so the sums stay in registers
+      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          const int col = c0 + l;
+          a[0][l] += tc[col] * ee_r[col];
+          a[1][l] += tc[col] * ee_i[col];
+          a[2][l] += ts[col] * oe_r[col];
+          a[3][l] += ts[col] * oe_i[col];
+          a[4][l] += tc[col] * eo_r[col];
+          a[5][l] += tc[col] * eo_i[col];
+          a[6][l] += ts[col] * oo_r[col];
+          a[7][l] += ts[col] * oo_i[col];
+        }
+      }
+      Real* rs = row_sums.data() + 8 * kLanes * u;
+      for (int i = 0; i < 8; ++i)
+        for (int l = 0; l < kLanes; ++l) rs[i * kLanes + l] = a[i][l];
     }
     for (int u = 0; u < nux_; ++u) {
-      const double* rs = row_sums.data() + 8 * u;
+      const Real* rs = row_sums.data() + 8 * kLanes * u;
       for (int v = 0; v < nvy_; ++v) {
         const double yc = ty_cos_[v * h + r], ys = ty_sin_[v * h + r];
-        // class order ee, oe, eo, oo; y kernel is cos for even-y classes, sin for odd-y ones
+        // class order ee, oe, eo, oo; the y kernel is cos for even-y classes, sin for odd-y ones
         const double ky[4] = {yc, yc, ys, ys};
         for (int c = 0; c < 4; ++c) {
-          double* s = sep.data() + 2 * ((c * nux_ + u) * nvy_ + v);
-          s[0] += ky[c] * rs[2 * c];
-          s[1] += ky[c] * rs[2 * c + 1];
+          double* s = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
+          const Real* re = rs + 2 * c * kLanes;
+          const Real* im = rs + (2 * c + 1) * kLanes;
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            s[l] += ky[c] * re[l];
+            s[kLanes + l] += ky[c] * im[l];
+          }
         }
       }
     }
   }
 
+  auto lane_sum = [](const double* v) {
+    double s = 0;
+    for (int l = 0; l < kLanes; ++l) s += v[l];
+    return s;
+  };
   out.overlaps.assign(num_overlaps_, cd(0, 0));
-  for (int k = 0; k < nd; ++k) out.overlaps[dense_[k].overlap] += dense_[k].factor * cd(acc[2 * k], acc[2 * k + 1]);
+  for (int k = 0; k < nd; ++k) {
+    const double* a = acc.data() + 2 * kLanes * k;
+    out.overlaps[dense_[k].overlap] += dense_[k].factor * cd(lane_sum(a), lane_sum(a + kLanes));
+  }
   const int nx = int(sample_x_.size()), ny = int(sample_y_.size());
   out.samples.assign(size_t(nx) * ny, cd(0, 0));
   for (int ty = 0; ty < ny; ++ty)
@@ -318,8 +359,8 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
       for (int c = 0; c < 4; ++c) {
         const int sx = c & 1, sy = c >> 1;
         const double sign = (sx ? sx_sign_[tx] : 1.0) * (sy ? sy_sign_[ty] : 1.0);
-        const double* s = sep.data() + 2 * ((c * nux_ + u) * nvy_ + v);
-        e += sign * minus_i_pow(sx + sy) * cd(s[0], s[1]);
+        const double* s = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
+        e += sign * minus_i_pow(sx + sy) * cd(lane_sum(s), lane_sum(s + kLanes));
       }
       out.samples[ty * nx + tx] = sample_factor_ * e;
     }
