@@ -81,7 +81,7 @@ const KeySpec kKeys[] = {
     // [dm]
     {SAPPS_KEY(dm, type), {}, "modal|zonal", "deformable mirror: modal (a mode basis) or zonal (actuators with Gaussian influence)"},
     {SAPPS_KEY(dm, basis), {}, "zernike|disk_harmonic", "modal mode basis (each mode divided by its peak-to-peak on the grid)"},
-    {SAPPS_KEY(dm, num_modes), closed(1, 1000), "", "modal: modes in the basis, including the fixed piston when dm.piston_weight != 0"},
+    {SAPPS_KEY(dm, num_modes), closed(2, 1000), "", "modal: modes in the basis (Zernike: Noll 1..num_modes); the first, piston, is fixed at dm.piston_weight, the others are the action"},
     {SAPPS_KEY(dm, normalisation), {}, "reference_std|stroke", "reference_std: surface rescaled to std c_mult·λ_sci over the full grid; stroke: physical stroke, no rescaling"},
     {SAPPS_KEY(dm, c_mult), open_closed(0, 10), "", "reference_std: surface std over the full grid = c_mult·sim.science_wavelength"},
     {SAPPS_KEY(dm, piston_weight), closed(0, 10), "", "fixed piston coefficient (reference c_mode1); 0 = no piston"},

@@ -157,6 +157,8 @@ TEST(ConfigErrors, OutOfRangeNamesKeyAndRange) {
   EXPECT_NE(what(override_error("atmosphere.velocity=500.5")).find("must be in [0, 500], got 500.5"), std::string::npos);
   EXPECT_NE(what(override_error("detector.pixels=1")).find("must be in [2, 64], got 1"), std::string::npos);
   EXPECT_NE(what(override_error("detector.subsamples=0")).find("must be in [1, 64]"), std::string::npos);
+  // The piston is never an action: one mode would leave no action.
+  EXPECT_NE(what(override_error("dm.num_modes=1")).find("must be in [2, 1000], got 1"), std::string::npos);
   EXPECT_NE(what(override_error("fiber.core_radius=0")).find("must be in (0, 0.001]"), std::string::npos);
   EXPECT_NE(what(override_error("fiber.numerical_aperture=1")).find("must be in (0, 1)"), std::string::npos);
   EXPECT_NE(what(override_error("reward.coupling_normaliser=-1")).find("must be >= 0"), std::string::npos);
