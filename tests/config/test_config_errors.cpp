@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 #include <unistd.h>
+#include <vector>
 
 #include "core/error.hpp"
 #include "envs/ao_config.hpp"
@@ -18,10 +19,19 @@ namespace {
 const std::string kConfigDir = SAPPS_CONFIG_DIR;
 
 std::string write_temp(const std::string& text, const std::string& name = "config.toml") {
+  // The folders are removed when the test program exits.
+  static struct Cleanup {
+    std::vector<std::filesystem::path> dirs;
+    ~Cleanup() {
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  } cleanup;
   static std::atomic<int> counter{0};
   const auto dir = std::filesystem::temp_directory_path() /
                    ("sapps_config_errors_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   std::filesystem::create_directories(dir);
+  cleanup.dirs.push_back(dir);
   const auto path = dir / name;
   std::ofstream(path) << text;
   return path.string();
