@@ -1,1 +1,39 @@
-int main() { return 0; }
+// The `sapps` command line: thin, it parses, loads the config and calls down.
+#include <iostream>
+
+#include "apps/cli.hpp"
+#include "core/error.hpp"
+
+int main(int argc, char** argv) {
+  using namespace sapps;
+  CLI::App app{"sapps: wavefront-sensorless adaptive optics simulation and smooth RL"};
+  app.require_subcommand(1);
+  cli::add_env_commands(app);
+  cli::add_baseline_command(app);
+  cli::add_bench_commands(app);
+  cli::add_render_command(app);
+  cli::add_demo_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : cli::kExitBadInput;
+  } catch (const ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}, {"key", e.key()}});
+    return cli::kExitBadInput;
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}});
+    return cli::kExitBadInput;
+  } catch (const FileError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}});
+    return cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}});
+    return cli::kExitFailure;
+  }
+  return cli::kExitOk;
+}

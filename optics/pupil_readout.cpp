@@ -48,6 +48,7 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
   if (int(spec.aperture.size()) != pg.size()) throw InputError("pupil readout: aperture size does not match the grid");
   n_ = pg.n;
   half_ = n_ / 2;
+  screen_scale_ = spec.screen_scale;
   const auto& ap = spec.aperture;
   for (int iy = 0; iy < n_; ++iy)
     for (int ix = 0; ix < n_; ++ix) {
@@ -169,7 +170,7 @@ template <typename Real>
 void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const double* poly, ReadoutResult& out) const {
   const int h = half_, n = n_;
   const int hp = round_up8(h);
-  const Real inv2pi = Real(1.0 / (2 * M_PI));
+  const Real inv2pi = Real(screen_scale_ / (2 * M_PI));
   // Row scratch: phases in turns of the 4 mirror pixels, the 4 folded fields (re, im), polynomial parts.
   thread_local AlignedVector<Real> scratch;
   scratch.resize(size_t(16) * hp);

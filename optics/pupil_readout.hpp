@@ -26,6 +26,7 @@ struct ReadoutSpec {
   Grid focal;                       // symmetric grid of the fibre modes
   std::vector<std::vector<double>> focal_functions;  // real, on `focal`: overlap c_j = Σ_f E_f M_j δ_f²
   std::vector<double> sample_x, sample_y;  // point samples E(x_s, y_t) for every pair (s, t), t-major
+  double screen_scale = 1;          // multiplies the screen and extra maps (e.g. λ/λ_sci for another wavelength)
   int polynomial_degree = 3;        // highest degree of the mirror surface polynomial (0 = none)
   double polynomial_radius = 1;     // the polynomial's variables are x/radius, y/radius
 };
@@ -59,6 +60,7 @@ class PupilReadout {
     AlignedVector<Real> weights;      // padded quadrant layout
   };
   int n_ = 0, half_ = 0;
+  double screen_scale_ = 1;
   int num_overlaps_ = 0, aperture_pixels_ = 0, degree_ = 0;
   std::vector<int> row_len_, row_offset_;  // padded length and offset of each quadrant row
   int padded_ = 0;

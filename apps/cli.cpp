@@ -1,0 +1,25 @@
+#include "apps/cli.hpp"
+
+#include <cstdlib>
+#include <iostream>
+
+#include "envs/ao_config_io.hpp"
+
+namespace sapps::cli {
+
+std::string config_dir() {
+  if (const char* dir = std::getenv("SAPPS_CONFIG_DIR")) return dir;
+  return SAPPS_CONFIG_DIR;
+}
+
+void add_config_options(CLI::App* app, ConfigOptions& options) {
+  app->add_option("--config", options.config, "preset name (configs/NAME.toml) or path to a TOML file")
+      ->capture_default_str();
+  app->add_option("--set", options.sets, "override a key: --set section.key=value (repeatable)");
+}
+
+AoConfig load_config(const ConfigOptions& options) { return load_ao_config(options.config, options.sets, config_dir()); }
+
+void print_json(const nlohmann::json& j) { std::cout << j.dump() << std::endl; }
+
+}  // namespace sapps::cli

@@ -1,0 +1,34 @@
+#pragma once
+// Shared pieces of the `sapps` command line: config options, JSON output, exit codes.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "envs/ao_config.hpp"
+
+namespace sapps::cli {
+
+// Exit codes: 0 success, 1 internal failure, 2 bad input (config, action, file).
+constexpr int kExitOk = 0, kExitFailure = 1, kExitBadInput = 2;
+
+struct ConfigOptions {
+  std::string config = "thesis";
+  std::vector<std::string> sets;
+};
+// Adds --config and repeated --set to a subcommand.
+void add_config_options(CLI::App* app, ConfigOptions& options);
+// Loads the preset or file with the overrides applied (throws ConfigError).
+AoConfig load_config(const ConfigOptions& options);
+std::string config_dir();
+
+// Prints the command's one JSON object on the last line of stdout.
+void print_json(const nlohmann::json& j);
+
+void add_env_commands(CLI::App& app);
+void add_baseline_command(CLI::App& app);
+void add_bench_commands(CLI::App& app);
+void add_render_command(CLI::App& app);
+void add_demo_command(CLI::App& app);
+
+}  // namespace sapps::cli

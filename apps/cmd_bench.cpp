@@ -1,0 +1,60 @@
+// sapps bench env: time env.step on one thread (warm-up excluded).
+#include <algorithm>
+#include <memory>
+
+#include "apps/cli.hpp"
+#include "core/rng.hpp"
+#include "core/timer.hpp"
+#include "envs/ao_env.hpp"
+
+namespace sapps::cli {
+
+void add_bench_commands(CLI::App& app) {
+  struct Options {
+    ConfigOptions config;
+    int steps = 2000;
+    int warmup = 200;
+  };
+  auto o = std::make_shared<Options>();
+  auto* bench = app.add_subcommand("bench", "speed measurements");
+  bench->require_subcommand(1);
+  auto* env_cmd = bench->add_subcommand("env", "microseconds per env.step, one thread");
+  add_config_options(env_cmd, o->config);
+  env_cmd->add_option("--steps", o->steps, "timed steps")->capture_default_str();
+  env_cmd->add_option("--warmup", o->warmup, "untimed steps first")->capture_default_str();
+  env_cmd->callback([o] {
+    const AoConfig c = load_config(o->config);
+    Timer build;
+    auto system = std::make_shared<const AoSystem>(c);
+    auto env = AoEnv::create(system, 0, uint64_t(c.sim.seed));
+    const double construct_us = build.elapsed_us();
+    std::vector<double> obs;
+    Info info;
+    env->reset(uint64_t(c.sim.seed), obs, info);
+    Rng rng(uint64_t(c.sim.seed), 99);
+    std::vector<double> action(env->action_space().size());
+    Transition t;
+    std::vector<double> times;
+    for (int s = 0; s < o->warmup + o->steps; ++s) {
+      for (double& a : action) a = rng.uniform(-1, 1);
+      Timer timer;
+      env->step(action, t);
+      const double us = timer.elapsed_us();
+      if (s >= o->warmup) times.push_back(us);
+      if (t.truncated) env->reset(std::nullopt, obs, info);
+    }
+    std::sort(times.begin(), times.end());
+    const double median = times[times.size() / 2], p90 = times[size_t(0.9 * (times.size() - 1))];
+    double total = 0;
+    for (double v : times) total += v;
+    print_json({{"us_per_step_median", median},
+                {"us_per_step_p90", p90},
+                {"steps_per_s", 1e6 * double(times.size()) / total},
+                {"steps", int(times.size())},
+                {"construct_us", construct_us},
+                {"precision", c.sim.precision},
+                {"velocity", c.atmosphere.velocity}});
+  });
+}
+
+}  // namespace sapps::cli

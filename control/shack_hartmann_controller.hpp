@@ -1,0 +1,34 @@
+#pragma once
+// The Shack-Hartmann integrator baseline (spec §10.4): on the atmosphere of the previous step, run
+// `iterations` loop iterations a ← (1 − leakage)·a − gain·R·s, with s the slopes of the sensor
+// looking through the SH mirror, then set the env's mirror to a. The reference's 2x interaction
+// matrix (calibration = "reference") makes its effective gain half the nominal one.
+#include <vector>
+
+#include "control/controller.hpp"
+#include "core/aligned.hpp"
+#include "core/rng.hpp"
+
+namespace sapps {
+
+class ShackHartmannController : public AoController {
+ public:
+  ShackHartmannController(const AoSystem& system, uint64_t seed);
+  std::string name() const override { return "shack-hartmann"; }
+  void reset(AoEnv& env) override;
+  void step(AoEnv& env, Transition& out) override;
+  void converge(AoEnv& env, int iterations, Transition& out) override;
+  const std::vector<double>& commands() const { return commands_; }
+
+ private:
+  void iterate(AoEnv& env, int iterations);
+  const AoSystem& system_;
+  Rng noise_;
+  int num_modes_, num_slopes_, packed_;
+  AlignedVector<float> mode_phase_;  // [mode][packed pixel], radians per metre of actuator
+  std::vector<double> commands_;     // metres per mode
+  std::vector<double> screen_, slopes_;
+  AlignedVector<float> screen_packed_, phase_packed_;
+};
+
+}  // namespace sapps

@@ -1,0 +1,113 @@
+#pragma once
+// Every setting of the WSL-AO environment, with its default, in one typed struct. The defaults are the
+// thesis's reference environment (configs/thesis.toml restates them); configs/physical.toml fixes its
+// oddities. Keys in TOML are "section.name"; docs/config.md lists each with its allowed range.
+#include <string>
+
+namespace sapps {
+
+struct AoConfig {
+  struct Sim {
+    std::string precision = "float64";  // float64 | float32
+    long long seed = 0;                 // base seed: env i of a vector env uses stream i
+    int pupil_pixels = 240;             // even
+    double telescope_diameter = 0.5;    // m
+    double wavelength = 1.5e-6;         // m, everything simulated runs at this wavelength
+    double science_wavelength = 2.2e-6; // m, DM scale (c_mult·λ_sci) and Strehl
+  } sim;
+
+  struct Atmosphere {
+    bool enabled = true;
+    std::string mode = "dynamic";       // quasi_static | semi_dynamic | dynamic
+    double r0 = 0.10;                   // m, Fried parameter at r0_wavelength
+    double r0_wavelength = 2.2e-6;      // m
+    double outer_scale = 10.0;          // m
+    double velocity = 50.0;             // m/s along +x (dynamic mode)
+    double time_step = 1e-4;            // s per env step
+    std::string screen_file;            // .npy, radians at sim.wavelength; replaces the random initial screen
+    std::string shift_interpolation = "spline5";  // spline5 (reference) | cubic | linear
+    int static_oversampling = 16;       // low-frequency grid refinement of the initial screen
+  } atmosphere;
+
+  struct Dm {
+    std::string type = "modal";         // modal | zonal
+    std::string basis = "zernike";      // zernike | disk_harmonic (modal)
+    int num_modes = 10;                 // including the fixed piston when piston_weight != 0
+    std::string normalisation = "reference_std";  // reference_std | stroke
+    double c_mult = 0.2;                // reference_std: surface std over the full grid = c_mult·λ_sci
+    double piston_weight = 1.0;         // reference_std: fixed piston coefficient (c_mode1)
+    double c_rand = 1.0;                // action weights are radial order + (c_rand - 1): w = [1,1,2,2,2,3,3,3,3]
+    double stroke = 0.5e-6;             // stroke: |action|=1 moves a mode coefficient by this many metres
+    int actuators_across = 12;          // zonal
+    double actuator_coupling = 0.15;    // zonal
+    double actuator_stroke = 5e-6;      // zonal, m
+    double lag_time_constant = 0.0;     // zonal, s (0 = none)
+  } dm;
+
+  struct Action {
+    double bound = 1.0;                 // env Box is [-bound, bound]^dim
+    std::string out_of_range = "clip";  // clip | error
+  } action;
+
+  struct Fiber {
+    std::string type = "step_index";    // step_index | single_mode
+    double core_radius = 9e-6;          // m, step_index
+    double numerical_aperture = 0.14;
+    double length = 10.0;               // m, only enters the reference's mode phases
+    double focal_length = 0.0;          // m, 0 = D / (2 NA)
+    double mode_field_radius = 0.0;     // m, single_mode: 0 = matched to the unaberrated focal spot
+    int focal_pixels = 128;
+    double focal_extent = 52.5e-6;      // m
+  } fiber;
+
+  struct Detector {
+    std::string type = "point";         // point (reference: intensity at pixel centres x pixel area) | pixel
+    int pixels = 5;                     // per axis
+    double extent = 52.5e-6;            // m
+    int subsamples = 4;                 // pixel: point samples per pixel per axis
+    bool shot_noise = false;            // pixel detector photon noise
+    double photons = 1e6;               // expected photo-electrons for the whole unit-power beam per frame
+    double read_noise = 0.0;            // electrons rms per pixel
+  } detector;
+
+  struct Observation {
+    std::string dtype = "float16";      // float16 (reference rounding) | float32 | float64
+    double max = 3.017;                 // Box upper bound (reference obs_max)
+  } observation;
+
+  struct Reward {
+    double coupling_weight = 1.0;
+    double coupling_normaliser = 0.757; // reference: stale 4.5 µm fibre value
+    double tilt_weight = 0.05;          // subtracted
+    int tilt_edge_width = 2;
+    double ssim_weight = 0.0;
+    double strehl_weight = 0.0;
+    bool threshold_enabled = false;
+    double threshold = 0.0;             // rewards below it become -1
+  } reward;
+
+  struct Episode {
+    int steps = 20;
+    bool flat_mirror_at_reset = false;
+  } episode;
+
+  struct ShackHartmann {
+    int lenslets = 12;
+    double f_number = 50;
+    bool photon_noise = true;
+    double star_magnitude = -5;
+    double gain = 0.3;
+    double leakage = 0.01;
+    int iterations = 10;                // loop iterations per env step
+    std::string calibration = "reference";  // reference (2x derivative) | corrected
+    double rcond = 1e-3;
+  } shack_hartmann;
+
+  struct Spgd {
+    double gain = 2.0;
+    double perturbation = 0.05;         // action units
+    int iterations = 10;                // per env step
+  } spgd;
+};
+
+}  // namespace sapps
