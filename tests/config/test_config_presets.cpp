@@ -53,14 +53,11 @@ TEST(ConfigPresets, AvailablePresetsAreTheTomlFiles) {
   EXPECT_TRUE(std::is_sorted(presets.begin(), presets.end()));
 }
 
-// The thesis preset restates the struct defaults; the only intended difference is the shift
-// interpolation: the struct default is the cheaper cubic, the reference is the quintic spline.
-TEST(ConfigPresets, ThesisEqualsStructDefaultsExceptListed) {
+// The thesis preset restates the struct defaults (the embedded default is the thesis environment).
+TEST(ConfigPresets, ThesisEqualsStructDefaults) {
   const AoConfig thesis = load_ao_config("thesis", {}, kConfigDir);
-  const std::vector<std::string> expected = {"atmosphere.shift_interpolation"};
-  EXPECT_EQ(ao_config_differences(thesis, AoConfig{}), expected);
+  EXPECT_EQ(ao_config_differences(thesis, AoConfig{}), std::vector<std::string>{});
   EXPECT_EQ(thesis.atmosphere.shift_interpolation, "spline5");
-  EXPECT_EQ(AoConfig{}.atmosphere.shift_interpolation, "cubic");
 }
 
 // The reference environment of spec §0, checked against the numbers of the spec, not the struct.
