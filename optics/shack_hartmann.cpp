@@ -60,7 +60,6 @@ struct Plan {
   std::vector<int> pixel;  // packed index → grid index
   std::vector<double> amp_d;
   std::vector<float> amp_f;
-  int slots = 0;
 };
 }  // namespace
 
@@ -105,7 +104,7 @@ struct Scratch {
     if (er.size() < block) {
       er.resize(block), ei.resize(block), gr.resize(block), gi.resize(block);
     }
-    if (pq.size() < 4 * half * L) pq.resize(4 * half * L);
+    if (pq.size() < 8 * half * L) pq.resize(8 * half * L);
   }
 };
 template <class Real>
@@ -135,6 +134,33 @@ inline V<Real> load(const Real* p) {
 template <class Real>
 inline void store(Real* p, V<Real> v) {
   std::memcpy(p, &v, sizeof v);
+}
+
+// y[j] = Σ_k M[j·h + k]·x[k] for j < h: a real h×h matrix times complex lane-blocks (real and
+// imaginary parts apart, block k at k·L). Four rows per pass: each x load feeds 8 multiply-adds
+// and the 8 accumulators, 2 inputs and 4 broadcasts fit the 16 AVX registers.
+template <class Real>
+inline void real_matvec(const Real* M, int h, const Real* xr, const Real* xi, Real* yr, Real* yi) {
+  using Vec = V<Real>;
+  int j = 0;
+  for (; j + 3 < h; j += 4) {
+    Vec r0{}, i0{}, r1{}, i1{}, r2{}, i2{}, r3{}, i3{};
+    const Real* m0 = M + j * h;
+    for (int k = 0; k < h; ++k) {
+      const Vec x_r = load(xr + k * L), x_i = load(xi + k * L);
+      const Real c0 = m0[k], c1 = m0[h + k], c2 = m0[2 * h + k], c3 = m0[3 * h + k];
+      r0 += c0 * x_r, i0 += c0 * x_i, r1 += c1 * x_r, i1 += c1 * x_i;
+      r2 += c2 * x_r, i2 += c2 * x_i, r3 += c3 * x_r, i3 += c3 * x_i;
+    }
+    store(yr + j * L, r0), store(yi + j * L, i0), store(yr + (j + 1) * L, r1), store(yi + (j + 1) * L, i1);
+    store(yr + (j + 2) * L, r2), store(yi + (j + 2) * L, i2), store(yr + (j + 3) * L, r3), store(yi + (j + 3) * L, i3);
+  }
+  for (; j < h; ++j) {
+    Vec r{}, i{};
+    const Real* mj = M + j * h;
+    for (int k = 0; k < h; ++k) r += mj[k] * load(xr + k * L), i += mj[k] * load(xi + k * L);
+    store(yr + j * L, r), store(yi + j * L, i);
+  }
 }
 
 // Applies an axis kernel to `lines` vectors of lane-blocks. Element k of line n (L lanes, real
@@ -168,36 +194,17 @@ void transform_lines(const AxisKernel<Real>& K, const Real* in_re, const Real* i
           store(qr + k * L, ar - br), store(qi + k * L, ai - bi);
         }
       }
-      // Two outputs per pass, so each P/Q load feeds 8 multiply-adds.
-      int j = 0;
-      for (; j + 1 < h; j += 2) {
-        Vec sr0{}, si0{}, tr0{}, ti0{}, sr1{}, si1{}, tr1{}, ti1{};  // A = Σ C·P, B = Σ S·Q
-        const Real* c0 = K.c.data() + j * h;
-        const Real* s0 = K.s.data() + j * h;
-        const Real* c1 = c0 + h;
-        const Real* s1 = s0 + h;
-        for (int k = 0; k < h; ++k) {
-          const Vec p_r = load(pr + k * L), p_i = load(pi + k * L);
-          const Vec q_r = load(qr + k * L), q_i = load(qi + k * L);
-          sr0 += c0[k] * p_r, si0 += c0[k] * p_i, tr0 += s0[k] * q_r, ti0 += s0[k] * q_i;
-          sr1 += c1[k] * p_r, si1 += c1[k] * p_i, tr1 += s1[k] * q_r, ti1 += s1[k] * q_i;
-        }
-        // G[j] = A − iB, G[j'] = A + iB
-        store(gr + j * elem_stride, sr0 + ti0), store(gi + j * elem_stride, si0 - tr0);
-        store(gr + (w - 1 - j) * elem_stride, sr0 - ti0), store(gi + (w - 1 - j) * elem_stride, si0 + tr0);
-        store(gr + (j + 1) * elem_stride, sr1 + ti1), store(gi + (j + 1) * elem_stride, si1 - tr1);
-        store(gr + (w - 2 - j) * elem_stride, sr1 - ti1), store(gi + (w - 2 - j) * elem_stride, si1 + tr1);
-      }
-      for (; j < h; ++j) {
-        Vec sr{}, si{}, tr{}, ti{};
-        const Real* cj = K.c.data() + j * h;
-        const Real* sj = K.s.data() + j * h;
-        for (int k = 0; k < h; ++k) {
-          sr += cj[k] * load(pr + k * L), si += cj[k] * load(pi + k * L);
-          tr += sj[k] * load(qr + k * L), ti += sj[k] * load(qi + k * L);
-        }
-        store(gr + j * elem_stride, sr + ti), store(gi + j * elem_stride, si - tr);
-        store(gr + (w - 1 - j) * elem_stride, sr - ti), store(gi + (w - 1 - j) * elem_stride, si + tr);
+      // A = C·P and B = S·Q, then G[j] = A − iB, G[j'] = A + iB.
+      Real* ar = pq + 4 * h * L;
+      Real* ai = pq + 5 * h * L;
+      Real* br = pq + 6 * h * L;
+      Real* bi = pq + 7 * h * L;
+      real_matvec(K.c.data(), h, pr, pi, ar, ai);
+      real_matvec(K.s.data(), h, qr, qi, br, bi);
+      for (int j = 0; j < h; ++j) {
+        const Vec a_r = load(ar + j * L), a_i = load(ai + j * L), b_r = load(br + j * L), b_i = load(bi + j * L);
+        store(gr + j * elem_stride, a_r + b_i), store(gi + j * elem_stride, a_i - b_r);
+        store(gr + (w - 1 - j) * elem_stride, a_r - b_i), store(gi + (w - 1 - j) * elem_stride, a_i + b_r);
       }
     } else {
       for (int j = 0; j < w; ++j) {
@@ -335,7 +342,6 @@ template <class Real>
 // index of lenslet ids[i].
 Plan make_plan(const Model& m, const std::vector<int>& ids, const std::vector<double>& aperture) {
   Plan plan;
-  plan.slots = int(ids.size());
   const int ng = int(m.groups.size());
   std::vector<std::vector<int>> by_class;  // slot lists, classes in order of first appearance
   auto pattern_pair = [&](int id) {
@@ -350,6 +356,13 @@ Plan make_plan(const Model& m, const std::vector<int>& ids, const std::vector<do
     if (c < 0) c = int(by_class.size()), by_class.emplace_back();
     by_class[c].push_back(slot);
   }
+  std::size_t total = 0;  // packed size, so the arrays are allocated once
+  for (const auto& slots : by_class) {
+    const ShackHartmannLenslet& l0 = m.lenslets[ids[slots[0]]];
+    total += (slots.size() + L - 1) / L * std::size_t(l0.x1 - l0.x0) * (l0.y1 - l0.y0) * L;
+  }
+  plan.pixel.resize(total);
+  plan.amp_d.resize(total);
   std::size_t offset = 0;
   for (const auto& slots : by_class) {
     for (std::size_t first = 0; first < slots.size(); first += L) {
@@ -364,8 +377,6 @@ Plan make_plan(const Model& m, const std::vector<int>& ids, const std::vector<do
         b.lenslet[l] = used ? ids[slots[first + l]] : -1;
       }
       const std::size_t block = std::size_t(b.wx) * b.wy * L;
-      plan.pixel.resize(offset + block);
-      plan.amp_d.resize(offset + block);
       for (int y = 0; y < b.wy; ++y)
         for (int x = 0; x < b.wx; ++x)
           for (int l = 0; l < L; ++l) {

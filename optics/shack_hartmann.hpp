@@ -1,33 +1,48 @@
 #pragma once
 // Square Shack–Hartmann wavefront sensor (the thesis' classical baseline, spec §10): a magnifier,
 // a square lenslet array, a camera in the lenslets' focal plane, optional photon noise and a
-// centroid estimator. The sensor is an immutable model built once and shared; noise comes from
-// the caller's Rng and scratch memory is per thread, so measure() may run concurrently.
+// centroid estimator. The sensor is an immutable model built once and shared (copies share it);
+// noise comes from the caller's Rng and scratch memory is per thread, so const calls may run
+// concurrently.
 //
 // Optics (reference: HCIPy 0.6 SquareShackHartmannWavefrontSensorOptics):
 //  - the n×n pupil grid (extent n·δ = the pupil diameter) is magnified to n·δ·m, a pure rescaling:
 //    the camera pixel is δ·m and the field is multiplied by 1/m (power conserved);
 //  - `lenslets` across that extent: pitch p = n·δ·m / lenslets, focal length f = F·p, centres at
-//    integer multiples of p; each pixel belongs to the nearest centre (square cells);
-//  - the camera has the pupil-plane pixel pitch and the lenslet's cell of pixels.
+//    integer multiples of p (arange(−n·δ·m, n·δ·m, p)); each pixel belongs to the nearest centre
+//    (square cells; an exact tie would go to the upper centre, none occurs for 240 or 128 pixels
+//    with 12 or 40 lenslets). 240²/12: 169 cells with pixels (121 full 20×20, 44 half, 4 quarter);
+//  - the camera has the pupil-plane pixel pitch; a pixel's value is its power (|E|²·δ_cam²).
 //
 // DEVIATION from the reference. The reference propagates the whole lenslet plane by one Fresnel
 // transfer-function FFT over f on a 2× zero-padded grid. Here each lenslet's focal-plane spot is
 // the Fraunhofer integral of its own cell (lens + Fresnel over f is exactly a Fourier transform
-// with kernel exp(-2πi (u-c)(x-c)/(λf)), up to a phase), evaluated as a small separable matrix
+// with kernel exp(−2πi (u−c)(x−c)/(λf)), up to a phase), evaluated as a small separable matrix
 // Fourier transform from the cell's pupil pixels onto the same cell's camera pixels. Light that
-// would spill into neighbouring cells is dropped, and nothing leaks in from neighbours. The
-// kernels are precomputed; only valid lenslets are propagated at run time.
+// would spill into neighbouring cells is dropped, and nothing leaks in from neighbours (for the
+// thesis numbers λf/δ_cam² = 72 samples per period, a 3.6-px spot in a 20-px cell: an unaberrated
+// full cell keeps 94% of its light, and the centroid gain of a small tilt is 0.968, 0.933 at worst
+// on the partly lit valid cells). The kernels are precomputed; only the valid lenslets are
+// propagated at run time. Cells symmetric about their centre use a folded (cos/sin) kernel with
+// 4× fewer operations.
 //
 // Estimator: for each valid lenslet, centroid = Σ(I·x)/ΣI − x_centre (and y), with 1e-10 added to
 // every pixel as the reference does; slopes = [all x; all y] in metres on the camera, minus the
-// reference slopes of the unaberrated image. Valid lenslets: reference flux > 0.5 × the largest.
+// reference slopes of the unaberrated 1-photon frame. Valid lenslets: reference flux > 0.5 × the
+// largest (109 on 240²/12, as the reference).
 //
 // Photon noise: the frame holds Poisson counts with mean photons·(fraction of power per pixel).
 // The centroid needs only N = ΣI, X = ΣI·x, Y = ΣI·y per lenslet; for a lenslet whose expected
 // count is at least `gaussian_threshold`, (N, X, Y) is drawn from its exact joint Gaussian law
-// (mean Σλ(1, x, y), covariance Σλ·(1, x, y)(1, x, y)ᵀ: the sum of independent Poissons), else
-// each pixel is drawn with Rng::poisson. The reference's per-pixel rounding is not modelled.
+// (mean Σλ(1, x, y), covariance Σλ·(1, x, y)(1, x, y)ᵀ: the sum of independent Poissons; 3
+// normals per lenslet), else each pixel is drawn with Rng::poisson. Draws go in a fixed lenslet
+// order, so a seed fixes the result. The reference's per-pixel rounding is not modelled.
+//
+// Precision and speed: the double overloads compute in float64 (reference path), the float ones
+// in float32 (about 2× faster, slopes within ~1e-6 px of float64). Fastest: build the phase only
+// at packed_pixels() (e.g. packed mode matrix × commands + packed atmosphere) and call
+// measure_packed(float*). Measured on the 2-core dev VM (2.1 GHz EPYC), 240²/12: float packed
+// ~100 µs, float full grid ~120 µs, double ~250 µs.
 #include <memory>
 #include <vector>
 

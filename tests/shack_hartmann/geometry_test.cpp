@@ -237,7 +237,7 @@ TEST(ShackHartmannOptics, TiltShiftsEverySpotByFocalLengthTimesAngle) {
       for (int x = l.x0; x < l.x1; ++x) lit += s.aperture[y * s.grid.n + x] > 0;
     const bool filled = lit == (l.x1 - l.x0) * (l.y1 - l.y0);
     // The finite cell cuts the spot's sinc² wings, which lowers the centroid gain to about
-    // 1 − 2W·I(W)/∫I ≈ 0.965 for a 20-px cell and a 3.6-px spot; partly lit cells lose a bit more.
+    // 1 − 2W·I(W)/∫I ≈ 0.97 for a 20-px cell and a 3.6-px spot; partly lit cells lose a bit more.
     EXPECT_GT(sl[i], (filled ? 0.955 : 0.92) * shift) << "lenslet " << i;
     EXPECT_LT(sl[i], (filled ? 0.975 : 1.0) * shift) << "lenslet " << i;
     EXPECT_LT(std::abs(sl[nv + i]), (filled ? 1e-9 : 0.03) * shift) << "lenslet " << i;
