@@ -87,12 +87,26 @@ std::vector<FiberMode> step_index_fiber_modes(const Grid& focal, double a, doubl
     const double beta = std::sqrt((v * v + root.w * root.w - root.u * root.u) / (2 * a * a));
     const double outer = std::cyl_bessel_j(root.l, root.u) / std::cyl_bessel_k(root.l, root.w);
     std::vector<double> radial(focal.size()), theta(focal.size());
-    for (int iy = 0; iy < focal.n; ++iy)
-      for (int ix = 0; ix < focal.n; ++ix) {
+    // The radial profile depends on r only: on a symmetric grid, evaluate it once per (|x|, |y|) pair.
+    auto profile = [&](double r) {
+      const double rho = r / a;
+      return rho < 1 ? std::cyl_bessel_j(root.l, root.u * rho) : outer * std::cyl_bessel_k(root.l, root.w * rho);
+    };
+    const int n = focal.n;
+    std::vector<double> cache(size_t(n) * n, NAN);
+    for (int iy = 0; iy < n; ++iy)
+      for (int ix = 0; ix < n; ++ix) {
         const double x = focal.coord(ix), y = focal.coord(iy);
-        const double rho = std::hypot(x, y) / a;
-        const int i = iy * focal.n + ix;
-        radial[i] = rho < 1 ? std::cyl_bessel_j(root.l, root.u * rho) : outer * std::cyl_bessel_k(root.l, root.w * rho);
+        const int i = iy * n + ix;
+        int kx = ix, ky = iy;
+        if (focal.is_symmetric()) {
+          kx = std::max(ix, n - 1 - ix);
+          ky = std::max(iy, n - 1 - iy);
+          if (kx < ky) std::swap(kx, ky);
+        }
+        double& r = cache[size_t(ky) * n + kx];
+        if (std::isnan(r)) r = profile(std::hypot(x, y));
+        radial[i] = r;
         theta[i] = std::atan2(y, x);
       }
     const int copies = root.l == 0 ? 1 : 2;

@@ -43,11 +43,26 @@ double zernike_value(int j, double x, double y, double diameter) {
 }
 
 std::vector<std::vector<double>> zernike_basis(const Grid& grid, int count, double diameter, int first) {
-  std::vector<std::vector<double>> modes(count, std::vector<double>(grid.size()));
-  for (int iy = 0; iy < grid.n; ++iy)
-    for (int ix = 0; ix < grid.n; ++ix)
-      for (int k = 0; k < count; ++k)
-        modes[k][iy * grid.n + ix] = zernike_value(first + k, grid.coord(ix), grid.coord(iy), diameter);
+  // Evaluate each mode as its exact polynomial in (x, y) / R: no per-pixel factorials or angles.
+  std::vector<std::vector<double>> modes(count, std::vector<double>(grid.size(), 0.0));
+  const double radius = 0.5 * diameter;
+  for (int k = 0; k < count; ++k) {
+    const int n = noll_to_nm(first + k).first;
+    const std::vector<double> c = zernike_polynomial(first + k, n);
+    for (int iy = 0; iy < grid.n; ++iy) {
+      const double y = grid.coord(iy) / radius;
+      for (int ix = 0; ix < grid.n; ++ix) {
+        const double x = grid.coord(ix) / radius;
+        if (!(x * x + y * y < 1.0)) continue;  // strict, as zernike_value
+        double v = 0, xa = 1;
+        for (int a = 0; a <= n; ++a, xa *= x) {
+          double yb = 1;
+          for (int b = 0; a + b <= n; ++b, yb *= y) v += c[a * (n + 1) + b] * xa * yb;
+        }
+        modes[k][iy * grid.n + ix] = v;
+      }
+    }
+  }
   return modes;
 }
 
