@@ -305,7 +305,7 @@ template <class Real>
           }
       }
       if (noise) {
-        if (n >= m.params.gaussian_threshold) {
+        if (n > 0 && n >= m.params.gaussian_threshold) {
           // (n, x, y) ~ N(mean, Σλ·v·vᵀ) with v = (1, a, b): Cholesky of the 3×3 covariance.
           const double cxx = count_scale * sxx[l], cxy = count_scale * sxy[l], cyy = count_scale * syy[l];
           const double l11 = std::sqrt(n);
