@@ -1,0 +1,143 @@
+#pragma once
+// Frozen-flow phase screens of unlimited length by auto-regressive extrusion (Assémat et al. 2006;
+// spec §4.4-4.5), wind along +x only: the content moves towards -x and new columns enter at
+// ix = n-1 (the reference's 'right' extrusion).
+//
+// MODEL (immutable, shared by every env): the stencil and the two operators, for r0 = 1 m:
+//   new column x (n px, one δ beyond ix = n-1) given the stencil z (3n px: columns n-1 and n-2,
+//   plus one pixel per row at column n-1-d_iy, d_iy = Geometric(0.5) + 1 >= 2):
+//     A = C_xz C_zz⁻¹ (n × 3n),   B Bᵀ = C_xx - A C_zx (B lower triangular, n × n),
+//   so that a new column is A z + r0^(-5/6) B r with r ~ N(0, I). (The reference scales B by
+//   sqrt(Cn²) in its rad·m units; here phases are radians at the wavelength of r0.)
+// STATE (per env, small): the screen as a ring of columns stored row-major with every row held
+// twice (row iy = r[0..n) r[0..n)), so that the n logical columns starting at the ring head are
+// contiguous in each row: an extrusion writes 2 values per row, a zero/linear/cubic shift reads
+// contiguous rows. The spline5 prefilter runs on a transposed copy (vectorised over rows) that is
+// cached while no column is extruded.
+//
+// Sub-pixel shift: after moving by `c` metres, round(c/δ) columns have been extruded (round half
+// to even, as numpy) and the remainder s = c - round(c/δ)·δ ∈ [-δ/2, δ/2] is applied by
+// interpolation: phase[iy][ix] = S(iy, ix + s/δ), edge values replicated beyond the
+// screen ('nearest'). A zero remainder returns the stored screen exactly.
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "core/aligned.hpp"
+#include "core/rng.hpp"
+#include "optics/grid.hpp"
+#include "optics/static_screen.hpp"
+
+namespace sapps {
+
+enum class ShiftInterpolation {
+  spline5,  // the reference: scipy.ndimage order-5 B-spline with prefilter, mode 'nearest'
+            // (row padded by 12 edge pixels, mirror-initialised IIR prefilter, 6 taps)
+  cubic,    // Keys cubic convolution (a = -0.5, Catmull-Rom), 4 taps, no prefilter
+  linear,   // 2 taps
+};
+
+class InfiniteScreenModel {
+ public:
+  using MatrixD = Eigen::MatrixXd;
+  using MatrixF = Eigen::MatrixXf;
+
+  // Builds the stencil (from stencil_seed) and A, B. Needs grid.n >= 4.
+  // extra_pixel_p: parameter of the geometric law of the extra pixels' distance (0.5: the
+  // reference; smaller values reach further back, see the note on statistics in the report).
+  InfiniteScreenModel(const Grid& grid, double L0, uint64_t stencil_seed = 0, double extra_pixel_p = 0.5);
+
+  const Grid& grid() const { return grid_; }
+  int n() const { return grid_.n; }
+  double L0() const { return L0_; }
+  // Column of row iy's extra stencil pixel (n-1-d_iy, d_iy in [2, n-1]).
+  const std::vector<int>& extra_column() const { return extra_column_; }
+  // Operators for r0 = 1 m. A: n × 3n acting on [column n-1; column n-2; extra pixels];
+  // B: n × n, lower triangular (upper part stored as zeros).
+  const MatrixD& A() const { return A_d_; }
+  const MatrixD& B() const { return B_d_; }
+  template <class Real>
+  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& A_as() const;
+  template <class Real>
+  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& B_as() const;
+  // Smallest eigenvalue of C_xx - A C_zx before clamping at 0 (diagnostic of conditioning).
+  double min_innovation_eigenvalue() const { return min_eig_; }
+
+ private:
+  Grid grid_;
+  double L0_;
+  std::vector<int> extra_column_;
+  MatrixD A_d_, B_d_;
+  MatrixF A_f_, B_f_;
+  double min_eig_ = 0;
+};
+
+template <class Real>
+class InfiniteScreen {
+ public:
+  // model and generator must outlive the screen and describe the same grid and L0.
+  // r0: Fried parameter (m) at the wavelength of the phase. The screen starts flat (zero) until
+  // reset() or set_screen().
+  InfiniteScreen(const InfiniteScreenModel& model, const StaticScreenGenerator& generator, double r0,
+                 ShiftInterpolation interpolation = ShiftInterpolation::spline5);
+
+  // A fresh independent screen from the generator; distance and time back to 0.
+  void reset(Rng& rng);
+  // Replay: this fixed n×n screen (row-major, radians) becomes the stored screen; distance and
+  // time back to 0. Moving on extrudes statistically consistent columns beyond it.
+  void set_screen(const double* phase);
+  // Moves the screen by dx >= 0 metres along +x: extrudes the whole pixels that the rounded
+  // position gained and keeps the remainder as the sub-pixel shift.
+  void advance(double dx, Rng& rng);
+  // The reference's layer.t = t: advance(velocity · (t - time())). t must not go backwards and
+  // velocity must be >= 0.
+  void set_time(double t, double velocity, Rng& rng);
+
+  // The current n×n phase (row-major, iy*n + ix, radians), with the sub-pixel shift applied.
+  // Computed lazily on the first call after a change; valid until the next change.
+  const Real* phase();
+  // The same into a caller's buffer (always recomputed).
+  void compute_phase(Real* out);
+  // The stored (unshifted) screen, row-major.
+  void stored_screen(Real* out) const;
+
+  double r0() const { return r0_; }
+  double distance() const { return (double(extruded_) + shift_px_) * model_->grid().delta; }  // metres since reset
+  double subpixel_shift() const { return shift_px_; }  // remainder in pixels, [-0.5, 0.5]
+  double time() const { return t_; }
+  int64_t extruded_columns() const { return extruded_; }
+  ShiftInterpolation interpolation() const { return interpolation_; }
+  void set_interpolation(ShiftInterpolation interpolation);
+  const InfiniteScreenModel& model() const { return *model_; }
+
+ private:
+  void extrude_one(Rng& rng);
+  // Row iy of the stored screen, logical columns 0..n-1 contiguous.
+  const Real* row(int iy) const { return ring_.data() + size_t(iy) * 2 * n_ + head_; }
+  void update_spline_coefficients();
+
+  const InfiniteScreenModel* model_;
+  const StaticScreenGenerator* generator_;
+  double r0_;
+  double noise_scale_;  // r0^(-5/6)
+  ShiftInterpolation interpolation_;
+  int n_;
+  int head_ = 0;            // physical slot of logical column 0
+  double t_ = 0;
+  int64_t extruded_ = 0;    // columns extruded since reset: round(position)
+  double shift_px_ = 0;     // position - extruded_, in pixels, within [-0.5, 0.5]
+  bool dirty_ = true;             // out_ is stale
+  bool coeffs_valid_ = false;     // coeffs_ belong to the stored screen
+  AlignedVector<Real> ring_;      // n rows of 2n
+  AlignedVector<Real> out_;       // n×n row-major
+  AlignedVector<Real> coeffs_;    // spline coefficients, column-major: (n + 24) columns of n rows
+  AlignedVector<Real> stencil_;   // 3n
+  AlignedVector<Real> noise_;     // n
+  AlignedVector<Real> innovation_;  // n
+};
+
+extern template class InfiniteScreen<float>;
+extern template class InfiniteScreen<double>;
+
+}  // namespace sapps

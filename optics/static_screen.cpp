@@ -1,0 +1,310 @@
+#include "optics/static_screen.hpp"
+
+#include <fftw3.h>
+
+#include <algorithm>
+#include <bit>
+
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+#include <string>
+
+#include "core/error.hpp"
+#include "core/sincos.hpp"
+#include "optics/von_karman.hpp"
+
+namespace sapps {
+
+std::mutex& fftw_planner_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batch standard normals.
+namespace {
+
+inline double from_bits(uint64_t b) { return std::bit_cast<double>(b); }
+inline uint64_t to_bits(double d) { return std::bit_cast<uint64_t>(d); }
+
+// ln(x) for normal positive x, branch-free so that loops over arrays vectorise.
+// x = 2^e · m with m in [√½, √2); ln m = 2 atanh(s), s = (m-1)/(m+1), |s| <= 0.1716, by its
+// odd series up to s^23 (truncation < 1e-19 relative).
+inline double log_positive(double x) {
+  const uint64_t b = to_bits(x);
+  // The biased exponent as an exact double: (2^52 + e_biased) - 2^52.
+  double e = from_bits((b >> 52) | 0x4330000000000000ull) - 4503599627370496.0 - 1023.0;
+  double m = from_bits((b & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull);
+  // 1.0 where m > √2, else 0.0, through an integer mask (a ternary here stops gcc vectorising).
+  const double big = from_bits(-uint64_t(m > 1.4142135623730951) & 0x3FF0000000000000ull);
+  m *= 1.0 - 0.5 * big;
+  e += big;
+  const double s = (m - 1.0) / (m + 1.0);
+  const double s2 = s * s;
+  double p = 1.0 / 23;
+  p = p * s2 + 1.0 / 21;
+  p = p * s2 + 1.0 / 19;
+  p = p * s2 + 1.0 / 17;
+  p = p * s2 + 1.0 / 15;
+  p = p * s2 + 1.0 / 13;
+  p = p * s2 + 1.0 / 11;
+  p = p * s2 + 1.0 / 9;
+  p = p * s2 + 1.0 / 7;
+  p = p * s2 + 1.0 / 5;
+  p = p * s2 + 1.0 / 3;
+  p = p * s2 + 1.0;
+  return e * 0.6931471805599453 + 2.0 * s * p;
+}
+
+constexpr std::size_t kNormalChunk = 256;  // pairs per chunk
+
+// Box-Muller for `pairs` <= kNormalChunk pairs into out[0..2·pairs). Split into simple loops so
+// that each vectorises (the square root goes through Eigen, which does not set errno).
+void normal_pairs(Rng& rng, double* out, std::size_t pairs) {
+  alignas(64) uint64_t u[2 * kNormalChunk];
+  alignas(64) double radius[kNormalChunk];
+  alignas(64) double turns[kNormalChunk];
+  for (std::size_t k = 0; k < 2 * pairs; ++k) u[k] = rng.next_u64();
+  for (std::size_t k = 0; k < pairs; ++k) {
+    // 52-bit uniforms from the mantissa: r in (0, 1], t in [0, 1).
+    const double r = 2.0 - from_bits((u[2 * k] >> 12) | 0x3FF0000000000000ull);
+    turns[k] = from_bits((u[2 * k + 1] >> 12) | 0x3FF0000000000000ull) - 1.0;
+    radius[k] = -2.0 * log_positive(r);
+  }
+  Eigen::Map<Eigen::ArrayXd> rad(radius, Eigen::Index(pairs));
+  rad = rad.sqrt();
+  for (std::size_t k = 0; k < pairs; ++k) {
+    double s, c;
+    sincos_turns(turns[k], s, c);
+    out[2 * k] = radius[k] * c;
+    out[2 * k + 1] = radius[k] * s;
+  }
+}
+
+}  // namespace
+
+void fill_standard_normal(Rng& rng, double* out, std::size_t count) {
+  alignas(64) double tmp[2 * kNormalChunk];
+  std::size_t done = 0;
+  while (done < count) {
+    const std::size_t want = std::min(count - done, 2 * kNormalChunk);
+    const std::size_t pairs = (want + 1) / 2;
+    if (want == 2 * pairs) {
+      normal_pairs(rng, out + done, pairs);
+    } else {  // odd tail: the last pair's second value is dropped
+      normal_pairs(rng, tmp, pairs);
+      std::memcpy(out + done, tmp, want * sizeof(double));
+    }
+    done += want;
+  }
+}
+
+void fill_standard_normal(Rng& rng, float* out, std::size_t count) {
+  alignas(64) double tmp[2 * kNormalChunk];
+  std::size_t done = 0;
+  while (done < count) {
+    const std::size_t want = std::min(count - done, 2 * kNormalChunk);
+    normal_pairs(rng, tmp, (want + 1) / 2);
+    for (std::size_t k = 0; k < want; ++k) out[done + k] = float(tmp[k]);
+    done += want;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// StaticScreenGenerator
+
+StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int oversampling, bool measure_fft_plans)
+    : grid_(grid), L0_(L0), oversampling_(oversampling), n_(grid.n) {
+  if (grid.n < 4) throw InputError("StaticScreenGenerator: grid needs n >= 4, got " + std::to_string(grid.n));
+  if (!(grid.delta > 0) || !std::isfinite(grid.delta))
+    throw InputError("StaticScreenGenerator: grid spacing must be positive, got " + std::to_string(grid.delta));
+  if (!(L0 > 0) || !std::isfinite(L0))
+    throw InputError("StaticScreenGenerator: outer scale L0 must be positive and finite, got " + std::to_string(L0));
+  if (oversampling < 1)
+    throw InputError("StaticScreenGenerator: oversampling must be >= 1, got " + std::to_string(oversampling));
+
+  const VonKarman unit(1.0, L0);  // r0 = 1 m; scaled by r0^(-5/6) per call
+  const int n = n_;
+  const int nh = n / 2;  // largest |k| of the index range
+  const int64_t q2 = int64_t(oversampling) * oversampling;
+  df_ = 1.0 / (n * grid.delta);
+  const double df2 = df_ / oversampling;
+  nq_ = nh;
+
+  // Grid 1: zero inside the boundary |f| < b = nh·df/q (which also removes f = 0).
+  high_.assign(size_t(n) * n, 0.0);
+  auto freq_index = [n](int p) { return p < (n + 1) / 2 ? p : p - n; };
+  for (int py = 0; py < n; ++py)
+    for (int px = 0; px < n; ++px) {
+      const int64_t kx = freq_index(px), ky = freq_index(py);
+      const int64_t k2 = kx * kx + ky * ky;
+      if (q2 * k2 < int64_t(nh) * nh) continue;
+      high_[size_t(py) * n + px] = std::sqrt(unit.psd(df_ * std::sqrt(double(k2))) * df_ * df_);
+    }
+
+  // Grid 2: the quadrant of |f| < b without f = 0, each weighted for its sign images.
+  for (int ky = 0; ky < nh; ++ky)
+    for (int kx = 0; kx < nh; ++kx) {
+      const int64_t k2 = int64_t(kx) * kx + int64_t(ky) * ky;
+      if (k2 == 0 || k2 >= int64_t(nh) * nh) continue;
+      const int mult = (kx > 0 ? 2 : 1) * (ky > 0 ? 2 : 1);
+      low_.push_back({kx, ky, std::sqrt(mult * unit.psd(df2 * std::sqrt(double(k2))) * df2 * df2)});
+    }
+
+  // E = [cos(2π f_q x_j) | sin(2π f_q x_j)], f_q = q·df₂.
+  basis_d_.resize(n, 2 * nq_);
+  for (int j = 0; j < n; ++j)
+    for (int q = 0; q < nq_; ++q) {
+      const double arg = 2.0 * M_PI * q * df2 * grid.coord(j);
+      basis_d_(j, q) = std::cos(arg);
+      basis_d_(j, nq_ + q) = std::sin(arg);
+    }
+  basis_f_ = basis_d_.cast<float>();
+
+  // In-place complex backward FFTs, planned once (FFTW_ESTIMATE: 6 ms; FFTW_MEASURE: ~600 ms at
+  // 240², for a double FFT of 150 instead of 300 µs) on scratch arrays of the alignment that every
+  // execution will use (AlignedVector: 64 bytes).
+  std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+  AlignedVector<double> scratch_d(2 * size_t(n) * n);
+  AlignedVector<float> scratch_f(2 * size_t(n) * n);
+  auto* cd = reinterpret_cast<fftw_complex*>(scratch_d.data());
+  auto* cf = reinterpret_cast<fftwf_complex*>(scratch_f.data());
+  const unsigned flags = measure_fft_plans ? FFTW_MEASURE : FFTW_ESTIMATE;
+  plan_d_ = fftw_plan_dft_2d(n, n, cd, cd, FFTW_BACKWARD, flags);
+  plan_f_ = fftwf_plan_dft_2d(n, n, cf, cf, FFTW_BACKWARD, flags);
+  if (!plan_d_ || !plan_f_) throw Error("StaticScreenGenerator: FFTW planning failed for n = " + std::to_string(n));
+}
+
+StaticScreenGenerator::~StaticScreenGenerator() {
+  std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+  if (plan_d_) fftw_destroy_plan(static_cast<fftw_plan>(plan_d_));
+  if (plan_f_) fftwf_destroy_plan(static_cast<fftwf_plan>(plan_f_));
+}
+
+template <>
+const Eigen::MatrixXd& StaticScreenGenerator::basis<double>() const {
+  return basis_d_;
+}
+template <>
+const Eigen::MatrixXf& StaticScreenGenerator::basis<float>() const {
+  return basis_f_;
+}
+
+namespace {
+void execute_fft(void* plan, double* data) {
+  auto* c = reinterpret_cast<fftw_complex*>(data);
+  fftw_execute_dft(static_cast<fftw_plan>(plan), c, c);
+}
+void execute_fft(void* plan, float* data) {
+  auto* c = reinterpret_cast<fftwf_complex*>(data);
+  fftwf_execute_dft(static_cast<fftwf_plan>(plan), c, c);
+}
+
+// Per-thread scratch that only grows: generate() is const and may run on many threads at once,
+// and fresh large allocations per call would be returned to the OS and page-faulted back in.
+template <class Real>
+struct Scratch {
+  AlignedVector<Real> spectrum, normals;
+  Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic> M, T;
+};
+template <class Real>
+Scratch<Real>& scratch() {
+  thread_local Scratch<Real> s;
+  return s;
+}
+
+// C (+)= A·B split along the inner dimension into panels small enough that Eigen packs its
+// blocks on the stack (EIGEN_STACK_ALLOCATION_LIMIT, 128 KiB). Larger blocks are heap-allocated on
+// every call and, with glibc's default trim threshold, page-faulted in anew each time: that
+// made a 240³ DGEMM 4-5x slower here.
+template <class DstT, class LhsT, class RhsT>
+void gemm_paneled(DstT&& C, const LhsT& A, const RhsT& B, bool accumulate) {
+  using Real = typename std::decay_t<DstT>::Scalar;
+  const Eigen::Index k = A.cols();
+  const Eigen::Index big = std::max<Eigen::Index>(std::max(A.rows(), B.cols()), 1);
+  const Eigen::Index panel = std::max<Eigen::Index>(8, (120 * 1024 / Eigen::Index(sizeof(Real)) / big) / 8 * 8);
+  for (Eigen::Index k0 = 0; k0 < k; k0 += panel) {
+    const Eigen::Index kp = std::min(panel, k - k0);
+    if (k0 == 0 && !accumulate)
+      C.noalias() = A.middleCols(k0, kp) * B.middleRows(k0, kp);
+    else
+      C.noalias() += A.middleCols(k0, kp) * B.middleRows(k0, kp);
+  }
+}
+}  // namespace
+
+template <class Real>
+void StaticScreenGenerator::generate_impl(Rng& rng, double r0, Real* out_a, Real* out_b) const {
+  if (!(r0 > 0) || !std::isfinite(r0))
+    throw InputError("StaticScreenGenerator::generate: r0 must be positive and finite, got " + std::to_string(r0));
+  if (!out_a) throw InputError("StaticScreenGenerator::generate: null output");
+  const double scale = std::pow(r0, -5.0 / 6.0);
+  const int n = n_;
+  const size_t nn = size_t(n) * n;
+  Scratch<Real>& sc = scratch<Real>();
+
+  // Grid 1: complex white noise weighted by a_k, one inverse FFT; Re -> a, Im -> b.
+  AlignedVector<Real>& spec = sc.spectrum;
+  spec.resize(2 * nn);
+  fill_standard_normal(rng, spec.data(), 2 * nn);
+  for (size_t p = 0; p < nn; ++p) {
+    const Real w = Real(high_[p] * scale);
+    spec[2 * p] *= w;
+    spec[2 * p + 1] *= w;
+  }
+  execute_fft(std::is_same_v<Real, double> ? plan_d_ : plan_f_, spec.data());
+  for (size_t p = 0; p < nn; ++p) out_a[p] = spec[2 * p];
+  if (out_b)
+    for (size_t p = 0; p < nn; ++p) out_b[p] = spec[2 * p + 1];
+
+  // Grid 2: S += E · M · Eᵀ per screen.
+  using RowMap = Eigen::Map<Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+  const int m2 = 2 * nq_;
+  const auto& E = basis<Real>();
+  AlignedVector<Real>& z = sc.normals;
+  z.resize(4 * low_.size());
+  for (Real* out : {out_a, out_b}) {
+    if (!out) continue;
+    fill_standard_normal(rng, z.data(), z.size());
+    auto& M = sc.M;
+    M.setZero(m2, m2);
+    for (size_t i = 0; i < low_.size(); ++i) {
+      const LowMode& m = low_[i];
+      const Real w = Real(m.weight * scale);
+      M(m.ky, m.kx) = w * z[4 * i];                  // cos y · cos x
+      M(m.ky, nq_ + m.kx) = w * z[4 * i + 1];        // cos y · sin x
+      M(nq_ + m.ky, m.kx) = w * z[4 * i + 2];        // sin y · cos x
+      M(nq_ + m.ky, nq_ + m.kx) = w * z[4 * i + 3];  // sin y · sin x
+    }
+    sc.T.resize(m2, n);
+    gemm_paneled(sc.T, M, E.transpose(), false);
+    RowMap S(out, n, n);
+    gemm_paneled(S, E, sc.T, true);
+  }
+}
+
+void StaticScreenGenerator::generate(Rng& rng, double r0, double* out) const { generate_impl<double>(rng, r0, out, nullptr); }
+void StaticScreenGenerator::generate(Rng& rng, double r0, float* out) const { generate_impl<float>(rng, r0, out, nullptr); }
+void StaticScreenGenerator::generate_pair(Rng& rng, double r0, double* a, double* b) const {
+  if (!b) throw InputError("StaticScreenGenerator::generate_pair: null second output");
+  generate_impl<double>(rng, r0, a, b);
+}
+void StaticScreenGenerator::generate_pair(Rng& rng, double r0, float* a, float* b) const {
+  if (!b) throw InputError("StaticScreenGenerator::generate_pair: null second output");
+  generate_impl<float>(rng, r0, a, b);
+}
+
+double StaticScreenGenerator::expected_variance(double r0) const {
+  double v = 0;
+  for_each_component(r0, [&](double, double, double p) { v += p; });
+  return v;
+}
+
+double StaticScreenGenerator::expected_structure_function(double dx, double dy, double r0) const {
+  double d = 0;
+  for_each_component(r0, [&](double fx, double fy, double p) { d += 2.0 * p * (1.0 - std::cos(2.0 * M_PI * (fx * dx + fy * dy))); });
+  return d;
+}
+
+}  // namespace sapps
