@@ -1,7 +1,10 @@
 #pragma once
 // sin(2πt) and cos(2πt) with the angle t given in turns. Range reduction in turns is exact
-// (t - round(t)), so a short polynomial on |x| <= π/4 is enough:
-// float: |error| < 4e-7, double: |error| < 3e-14. Branch-free, so loops over arrays vectorise.
+// (t − q/4 for the nearest quarter turn q), so short polynomials on |x| <= π/4 suffice:
+// float: |error| < 2e-7 (Cephes' minimax coefficients), double: |error| < 3e-14 (Taylor).
+// The quadrant comes from the low bits of the rounding sum t·4 + 1.5·2^p, and is applied by a
+// select and a sign-bit flip: branch-free, so the caller's loops vectorise.
+#include <bit>
 #include <cstdint>
 
 namespace sapps {
@@ -11,37 +14,42 @@ struct SincosTraits;
 
 template <>
 struct SincosTraits<float> {
-  static constexpr float magic = 12582912.0f;  // 1.5 * 2^23: adding it rounds to an integer
+  using Bits = uint32_t;
+  static constexpr float magic = 12582912.0f;  // 1.5 · 2^23: adding it rounds to an integer
+  static constexpr int sign_shift = 30;        // bit 1 of the quadrant -> the sign bit
 };
 template <>
 struct SincosTraits<double> {
-  static constexpr double magic = 6755399441055744.0;  // 1.5 * 2^52
+  using Bits = uint64_t;
+  static constexpr double magic = 6755399441055744.0;  // 1.5 · 2^52
+  static constexpr int sign_shift = 62;
 };
 
+// Valid for |t| < 2^20 turns (float) or 2^49 turns (double).
 template <typename Real>
-inline void sincos_turns(Real t, Real& sin_out, Real& cos_out) {
-  constexpr Real magic = SincosTraits<Real>::magic;
-  const Real quarters = t * Real(4);
-  const Real q = (quarters + magic) - magic;  // nearest integer number of quarter turns
-  const Real f = quarters - q;                // in [-0.5, 0.5] quarter turns
-  const Real x = f * Real(1.5707963267948966);
+[[gnu::always_inline]] inline void sincos_turns(Real t, Real& sin_out, Real& cos_out) {
+  using Traits = SincosTraits<Real>;
+  using Bits = typename Traits::Bits;
+  const Real rounded = t * Real(4) + Traits::magic;
+  const Real q = rounded - Traits::magic;  // nearest integer number of quarter turns
+  const Real x = (t * Real(4) - q) * Real(1.5707963267948966);  // |x| <= π/4
   const Real x2 = x * x;
   Real s, c;
   if constexpr (sizeof(Real) == 4) {
-    s = x * (Real(1) + x2 * (Real(-1.0 / 6) + x2 * (Real(1.0 / 120) + x2 * (Real(-1.0 / 5040) + x2 * Real(1.0 / 362880)))));
-    c = Real(1) + x2 * (Real(-0.5) + x2 * (Real(1.0 / 24) + x2 * (Real(-1.0 / 720) + x2 * (Real(1.0 / 40320) + x2 * Real(-1.0 / 3628800)))));
+    s = x + x * x2 * (Real(-1.6666654611e-1) + x2 * (Real(8.3321608736e-3) + x2 * Real(-1.9515295891e-4)));
+    c = Real(1) + x2 * (Real(-0.5) + x2 * (Real(4.166664568298827e-2) + x2 * (Real(-1.388731625493765e-3) + x2 * Real(2.443315711809948e-5))));
   } else {
     s = x * (1 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 + x2 * (1.0 / 6227020800.0 + x2 * (-1.0 / 1307674368000.0))))))));
     c = 1 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 + x2 * (1.0 / 479001600.0 + x2 * (-1.0 / 87178291200.0 + x2 * (1.0 / 20922789888000.0))))))));
   }
-  // Rotate by q quarter turns: (sin, cos) -> q mod 4 of {(s,c), (c,-s), (-s,-c), (-c,s)}.
-  const int32_t qi = int32_t(q);  // |t| < 2^29 turns; int32 keeps the loop vectorisable
-  // Arithmetic selects (no branches, so the caller's loop vectorises).
-  const Real swap = Real(qi & 1);
-  const Real sign_s = Real(1 - 2 * ((qi >> 1) & 1));
-  const Real sign_c = Real(1 - 2 * (((qi + 1) >> 1) & 1));
-  sin_out = sign_s * (swap * c + (Real(1) - swap) * s);  // exact: one term is multiplied by 0
-  cos_out = sign_c * (swap * s + (Real(1) - swap) * c);
+  // Quadrant q mod 4 from the low mantissa bits (two's complement, so negative q works):
+  // (sin, cos) -> {(s,c), (c,-s), (-s,-c), (-c,s)}.
+  const Bits qb = std::bit_cast<Bits>(rounded);
+  const bool swap = (qb & 1) != 0;
+  const Bits sign_s = (qb & 2) << Traits::sign_shift;
+  const Bits sign_c = ((qb + 1) & 2) << Traits::sign_shift;
+  sin_out = std::bit_cast<Real>(std::bit_cast<Bits>(swap ? c : s) ^ sign_s);
+  cos_out = std::bit_cast<Real>(std::bit_cast<Bits>(swap ? s : c) ^ sign_c);
 }
 
 }  // namespace sapps

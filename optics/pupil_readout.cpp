@@ -164,6 +164,77 @@ namespace {
 // Lane-wise partial sums: 8 independent accumulators per quantity, so that the loops vectorise
 // without reassociation and the horizontal sums happen once per evaluation, not once per row.
 constexpr int kLanes = 8;
+
+template <typename Real>
+struct RowInputs {
+  const Real* x;                                   // x/R per column
+  const Real *even_p, *odd_p, *even_m, *odd_m;     // general polynomial parts (turns)
+  const Real *sp, *sm, *ep, *em;                   // screen / extra rows at +y, −y (from the centre)
+  const Real* mask;
+  Real inv2pi;
+  Real cp[4], cm[4];                               // cubic polynomial coefficients of the row at ±y
+  Real* out[8];                                    // folded fields: ee re, im, oe, eo, oo
+};
+
+// One row: phase at the four mirror pixels, exp(iφ) and the Hadamard folding into parity classes.
+// kPoly: 0 cubic (fused), 1 precomputed parts, 2 none. Compile-time flags keep the loop branch-free.
+template <typename Real, int kPoly, bool kScreen, bool kExtra>
+[[gnu::noinline]] void row_pass(const RowInputs<Real>& in, int begin, int end) noexcept {
+  Real* __restrict f0r = in.out[0];
+  Real* __restrict f0i = in.out[1];
+  Real* __restrict f1r = in.out[2];
+  Real* __restrict f1i = in.out[3];
+  Real* __restrict f2r = in.out[4];
+  Real* __restrict f2i = in.out[5];
+  Real* __restrict f3r = in.out[6];
+  Real* __restrict f3i = in.out[7];
+  const Real p0 = in.cp[0], p1 = in.cp[1], p2 = in.cp[2], p3 = in.cp[3];
+  const Real m0 = in.cm[0], m1 = in.cm[1], m2 = in.cm[2], m3 = in.cm[3];
+  const Real k = in.inv2pi;
+#pragma omp simd
+  for (int col = begin; col < end; ++col) {
+    Real t0, t1, t2, t3;
+    if constexpr (kPoly == 0) {
+      const Real x = in.x[col], x2 = x * x;
+      const Real ep = p0 + p2 * x2, op = x * (p1 + p3 * x2);
+      const Real em = m0 + m2 * x2, om = x * (m1 + m3 * x2);
+      t0 = ep + op, t1 = ep - op, t2 = em + om, t3 = em - om;
+    } else if constexpr (kPoly == 1) {
+      t0 = in.even_p[col] + in.odd_p[col], t1 = in.even_p[col] - in.odd_p[col];
+      t2 = in.even_m[col] + in.odd_m[col], t3 = in.even_m[col] - in.odd_m[col];
+    } else {
+      t0 = t1 = t2 = t3 = Real(0);
+    }
+    if constexpr (kScreen) {
+      t0 += in.sp[col] * k;
+      t1 += in.sp[-1 - col] * k;
+      t2 += in.sm[col] * k;
+      t3 += in.sm[-1 - col] * k;
+    }
+    if constexpr (kExtra) {
+      t0 += in.ep[col] * k;
+      t1 += in.ep[-1 - col] * k;
+      t2 += in.em[col] * k;
+      t3 += in.em[-1 - col] * k;
+    }
+    Real s0, c0, s1, c1, s2, c2, s3, c3;
+    sincos_turns(t0, s0, c0);
+    sincos_turns(t1, s1, c1);
+    sincos_turns(t2, s2, c2);
+    sincos_turns(t3, s3, c3);
+    const Real m = in.mask[col];
+    const Real cpp = c0 + c1, cmm = c0 - c1, dpp = c2 + c3, dmm = c2 - c3;
+    const Real spp = s0 + s1, smm = s0 - s1, tpp = s2 + s3, tmm = s2 - s3;
+    f0r[col] = m * (cpp + dpp);
+    f0i[col] = m * (spp + tpp);
+    f1r[col] = m * (cmm + dmm);
+    f1i[col] = m * (smm + tmm);
+    f2r[col] = m * (cpp - dpp);
+    f2i[col] = m * (spp - tpp);
+    f3r[col] = m * (cmm - dmm);
+    f3i[col] = m * (smm - tmm);
+  }
+}
 }  // namespace
 
 template <typename Real>
@@ -171,186 +242,180 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
   const int h = half_, n = n_;
   const int hp = round_up8(h);
   const Real inv2pi = Real(screen_scale_ / (2 * M_PI));
-  // Row scratch: phases in turns of the 4 mirror pixels, the 4 folded fields (re, im), polynomial parts.
+  // Row scratch: the 4 folded fields (re, im) and, for general polynomials, the mirror's even and
+  // odd parts in x at +y and −y.
   thread_local AlignedVector<Real> scratch;
-  scratch.resize(size_t(16) * hp);
-  Real* t[4];
+  scratch.resize(size_t(12) * hp);
   Real* fre[4];
   Real* fim[4];
   for (int c = 0; c < 4; ++c) {
-    t[c] = scratch.data() + c * hp;
-    fre[c] = scratch.data() + (4 + 2 * c) * hp;
-    fim[c] = scratch.data() + (5 + 2 * c) * hp;
+    fre[c] = scratch.data() + (2 * c) * hp;
+    fim[c] = scratch.data() + (2 * c + 1) * hp;
   }
-  Real* even_p = scratch.data() + 12 * hp;
-  Real* odd_p = scratch.data() + 13 * hp;
-  Real* even_m = scratch.data() + 14 * hp;
-  Real* odd_m = scratch.data() + 15 * hp;
+  Real* even_p = scratch.data() + 8 * hp;
+  Real* odd_p = scratch.data() + 9 * hp;
+  Real* even_m = scratch.data() + 10 * hp;
+  Real* odd_m = scratch.data() + 11 * hp;
 
   const int nd = int(dense_.size());
-  thread_local std::vector<double> acc, sep;
-  acc.assign(2 * size_t(nd) * kLanes, 0.0);                 // [k][re/im][lane]
+  thread_local std::vector<double> acc;
+  acc.assign(2 * size_t(nd), 0.0);
   const int ns = 4 * nux_ * nvy_;
-  sep.assign(2 * size_t(ns) * kLanes, 0.0);                 // [cls][u][v][re/im][lane]
+  thread_local AlignedVector<Real> sep;                      // [cls][u][v][re/im][lane]
+  sep.assign(2 * size_t(ns) * kLanes, Real(0));
   thread_local AlignedVector<Real> row_sums;
-  row_sums.resize(8 * size_t(nux_) * kLanes);                // [u][8 sums][lane]
+  row_sums.resize(8 * size_t(nux_) * kLanes);                 // [u][8 sums][lane]
   const int np = degree_ + 1;
-  Real cy_p[16], cy_m[16];
+  const bool cubic = poly && degree_ <= 3;  // fused fast path: e = c0 + c2 x², o = x (c1 + c3 x²)
+  const Real* xcol = xpow_.data() + (degree_ >= 1 ? hp : 0);  // x/R per column (degree >= 1)
+  const Real* scr = screen;
+  const Real* ext = extra;
 
   for (int r = 0; r < h; ++r) {
     const int len = row_len_[r];
     if (len == 0) continue;
-    const int lp = round_up8(len);  // padded columns carry mask 0 and phase 0
+    const int lp = round_up8(len);  // padded columns carry mask 0
     const int iy_p = h + r, iy_m = h - 1 - r;
     const Real* mask = mask_.data() + row_offset_[r];
 
-    // Mirror surface polynomial in turns, split into even and odd parts in x, for +y and -y.
-    for (int col = 0; col < lp; ++col) even_p[col] = odd_p[col] = even_m[col] = odd_m[col] = Real(0);
+    // Mirror polynomial coefficients of this row, in turns: c_a(±y) = Σ_b poly[a][b] (±y)^b.
+    Real cp[16] = {}, cm[16] = {};
     if (poly) {
       for (int ia = 0; ia < np; ++ia) {
-        double cp = 0, cm = 0;
+        double vp = 0, vm = 0;
         for (int ib = 0; ib < np; ++ib) {
           const double term = poly[ia * np + ib] * ypow_[ib * h + r];
-          cp += term;
-          cm += (ib & 1) ? -term : term;
+          vp += term;
+          vm += (ib & 1) ? -term : term;
         }
-        cy_p[ia] = Real(cp);
-        cy_m[ia] = Real(cm);
+        cp[ia] = Real(vp);
+        cm[ia] = Real(vm);
       }
+    }
+    if (poly && !cubic) {
+      for (int col = 0; col < lp; ++col) even_p[col] = odd_p[col] = even_m[col] = odd_m[col] = Real(0);
       for (int ia = 0; ia < np; ++ia) {
         const Real* xp = xpow_.data() + ia * hp;
-        const Real cp = cy_p[ia], cm = cy_m[ia];
         Real* ep = (ia & 1) ? odd_p : even_p;
         Real* em = (ia & 1) ? odd_m : even_m;
+        const Real a_p = cp[ia], a_m = cm[ia];
 #pragma omp simd
         for (int col = 0; col < lp; ++col) {
-          ep[col] += cp * xp[col];
-          em[col] += cm * xp[col];
+          ep[col] += a_p * xp[col];
+          em[col] += a_m * xp[col];
         }
       }
     }
-    // Phase in turns at (+x,+y), (−x,+y), (+x,−y), (−x,−y).
-#pragma omp simd
-    for (int col = 0; col < lp; ++col) {
-      t[0][col] = even_p[col] + odd_p[col];
-      t[1][col] = even_p[col] - odd_p[col];
-      t[2][col] = even_m[col] + odd_m[col];
-      t[3][col] = even_m[col] - odd_m[col];
+    const Real p0 = cp[0], p1 = cp[1], p2 = cp[2], p3 = cp[3];
+    const Real m0 = cm[0], m1 = cm[1], m2 = cm[2], m3 = cm[3];
+    // Map rows at +y and −y; the −x pixels run backwards from the centre.
+    const Real* sp = scr ? scr + iy_p * n + h : nullptr;
+    const Real* sm = scr ? scr + iy_m * n + h : nullptr;
+    const Real* xp_ = ext ? ext + iy_p * n + h : nullptr;
+    const Real* xm_ = ext ? ext + iy_m * n + h : nullptr;
+    Real* f0r = fre[0];
+    Real* f0i = fim[0];
+    Real* f1r = fre[1];
+    Real* f1i = fim[1];
+    Real* f2r = fre[2];
+    Real* f2i = fim[2];
+    Real* f3r = fre[3];
+    Real* f3i = fim[3];
+    // Phase in turns at (+x,+y), (−x,+y), (+x,−y), (−x,−y), exp(iφ), and the parity folding: one pass.
+    RowInputs<Real> in{xcol, even_p, odd_p, even_m, odd_m, sp, sm, xp_, xm_, mask, inv2pi,
+                       {p0, p1, p2, p3}, {m0, m1, m2, m3}, {f0r, f0i, f1r, f1i, f2r, f2i, f3r, f3i}};
+    const int mode = (cubic ? 0 : poly ? 1 : 2) * 4 + (sp ? 2 : 0) + (xp_ ? 1 : 0);
+    // Columns [0, len) read the maps; the padding [len, lp) carries phase 0 and mask 0.
+    switch (mode) {
+      case 0: row_pass<Real, 0, false, false>(in, 0, len); break;
+      case 1: row_pass<Real, 0, false, true>(in, 0, len); break;
+      case 2: row_pass<Real, 0, true, false>(in, 0, len); break;
+      case 3: row_pass<Real, 0, true, true>(in, 0, len); break;
+      case 4: row_pass<Real, 1, false, false>(in, 0, len); break;
+      case 5: row_pass<Real, 1, false, true>(in, 0, len); break;
+      case 6: row_pass<Real, 1, true, false>(in, 0, len); break;
+      case 7: row_pass<Real, 1, true, true>(in, 0, len); break;
+      case 8: row_pass<Real, 2, false, false>(in, 0, len); break;
+      case 9: row_pass<Real, 2, false, true>(in, 0, len); break;
+      case 10: row_pass<Real, 2, true, false>(in, 0, len); break;
+      default: row_pass<Real, 2, true, true>(in, 0, len); break;
     }
-    for (const Real* map : {screen, extra}) {
-      if (!map) continue;
-      const Real* pp = map + iy_p * n + h;
-      const Real* mp = map + iy_p * n + h - 1;
-      const Real* pm = map + iy_m * n + h;
-      const Real* mm = map + iy_m * n + h - 1;
-#pragma omp simd
-      for (int col = 0; col < len; ++col) {
-        t[0][col] += pp[col] * inv2pi;
-        t[1][col] += mp[-col] * inv2pi;
-        t[2][col] += pm[col] * inv2pi;
-        t[3][col] += mm[-col] * inv2pi;
+    row_pass<Real, 2, false, false>(in, len, lp);
+    // Dense kernels (fibre modes), four at a time so that their sums stay in registers.
+    for (int k0 = 0; k0 < nd; k0 += 4) {
+      const int kn = std::min(4, nd - k0);
+      const Real* w[4];
+      const Real* er[4];
+      const Real* ei[4];
+      for (int j = 0; j < 4; ++j) {
+        const DenseKernel& kern = dense_[k0 + std::min(j, kn - 1)];
+        w[j] = kern.weights.data() + row_offset_[r];
+        er[j] = fre[kern.cls];
+        ei[j] = fim[kern.cls];
       }
-    }
-    // Field at the four mirror pixels, folded into parity classes.
-#pragma omp simd
-    for (int col = 0; col < lp; ++col) {
-      Real s0, c0, s1, c1, s2, c2, s3, c3;
-      sincos_turns(t[0][col], s0, c0);
-      sincos_turns(t[1][col], s1, c1);
-      sincos_turns(t[2][col], s2, c2);
-      sincos_turns(t[3][col], s3, c3);
-      const Real m = mask[col];
-      fre[0][col] = m * (c0 + c1 + c2 + c3);
-      fim[0][col] = m * (s0 + s1 + s2 + s3);
-      fre[1][col] = m * (c0 - c1 + c2 - c3);
-      fim[1][col] = m * (s0 - s1 + s2 - s3);
-      fre[2][col] = m * (c0 + c1 - c2 - c3);
-      fim[2][col] = m * (s0 + s1 - s2 - s3);
-      fre[3][col] = m * (c0 - c1 - c2 + c3);
-      fim[3][col] = m * (s0 - s1 - s2 + s3);
-    }
-    // Dense kernels (fibre modes): lane sums over the row, added to double lanes.
-    for (int k = 0; k < nd; ++k) {
-      const DenseKernel& kern = dense_[k];
-      const Real* w = kern.weights.data() + row_offset_[r];
-      const Real* er = fre[kern.cls];
-      const Real* ei = fim[kern.cls];
-      Real sr[kLanes] = {}, si[kLanes] = {};
+      Real sr[4][kLanes] = {}, si[4][kLanes] = {};
       for (int c0 = 0; c0 < lp; c0 += kLanes) {
+        for (int j = 0; j < 4; ++j) {
 #pragma omp simd
-        for (int l = 0; l < kLanes; ++l) {
-          sr[l] += w[c0 + l] * er[c0 + l];
-          si[l] += w[c0 + l] * ei[c0 + l];
+          for (int l = 0; l < kLanes; ++l) {
+            sr[j][l] += w[j][c0 + l] * er[j][c0 + l];
+            si[j][l] += w[j][c0 + l] * ei[j][c0 + l];
+          }
         }
       }
-      double* a = acc.data() + 2 * kLanes * k;
-#pragma omp simd
-      for (int l = 0; l < kLanes; ++l) {
-        a[l] += sr[l];
-        a[kLanes + l] += si[l];
+      for (int j = 0; j < kn; ++j) {
+        Real a = 0, b = 0;
+        for (int l = 0; l < kLanes; ++l) a += sr[j][l], b += si[j][l];
+        acc[2 * (k0 + j)] += a;
+        acc[2 * (k0 + j) + 1] += b;
       }
     }
     // Separable samples: lane-wise row pass over distinct |x|, then the column pass.
     for (int u = 0; u < nux_; ++u) {
       const Real* tc = tx_cos_.data() + u * hp;
       const Real* ts = tx_sin_.data() + u * hp;
-      const Real* __restrict ee_r = fre[0];
-      const Real* __restrict ee_i = fim[0];
-      const Real* __restrict oe_r = fre[1];
-      const Real* __restrict oe_i = fim[1];
-      const Real* __restrict eo_r = fre[2];
-      const Real* __restrict eo_i = fim[2];
-      const Real* __restrict oo_r = fre[3];
-      const Real* __restrict oo_i = fim[3];
       Real a[8][kLanes] = {};  // local, so the sums stay in registers
       for (int c0 = 0; c0 < lp; c0 += kLanes) {
 #pragma omp simd
         for (int l = 0; l < kLanes; ++l) {
           const int col = c0 + l;
-          a[0][l] += tc[col] * ee_r[col];
-          a[1][l] += tc[col] * ee_i[col];
-          a[2][l] += ts[col] * oe_r[col];
-          a[3][l] += ts[col] * oe_i[col];
-          a[4][l] += tc[col] * eo_r[col];
-          a[5][l] += tc[col] * eo_i[col];
-          a[6][l] += ts[col] * oo_r[col];
-          a[7][l] += ts[col] * oo_i[col];
+          a[0][l] += tc[col] * f0r[col];
+          a[1][l] += tc[col] * f0i[col];
+          a[2][l] += ts[col] * f1r[col];
+          a[3][l] += ts[col] * f1i[col];
+          a[4][l] += tc[col] * f2r[col];
+          a[5][l] += tc[col] * f2i[col];
+          a[6][l] += ts[col] * f3r[col];
+          a[7][l] += ts[col] * f3i[col];
         }
       }
       Real* rs = row_sums.data() + 8 * kLanes * u;
       for (int i = 0; i < 8; ++i)
         for (int l = 0; l < kLanes; ++l) rs[i * kLanes + l] = a[i][l];
     }
-    for (int u = 0; u < nux_; ++u) {
-      const Real* rs = row_sums.data() + 8 * kLanes * u;
-      for (int v = 0; v < nvy_; ++v) {
-        const double yc = ty_cos_[v * h + r], ys = ty_sin_[v * h + r];
+    for (int v = 0; v < nvy_; ++v) {
+      const Real yc = Real(ty_cos_[v * h + r]), ys = Real(ty_sin_[v * h + r]);
+      for (int u = 0; u < nux_; ++u) {
+        const Real* rs = row_sums.data() + 8 * kLanes * u;
         // class order ee, oe, eo, oo; the y kernel is cos for even-y classes, sin for odd-y ones
-        const double ky[4] = {yc, yc, ys, ys};
         for (int c = 0; c < 4; ++c) {
-          double* s = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
-          const Real* re = rs + 2 * c * kLanes;
-          const Real* im = rs + (2 * c + 1) * kLanes;
+          const Real ky = c < 2 ? yc : ys;
+          Real* __restrict sacc = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
+          const Real* __restrict re = rs + 2 * c * kLanes;
 #pragma omp simd
-          for (int l = 0; l < kLanes; ++l) {
-            s[l] += ky[c] * re[l];
-            s[kLanes + l] += ky[c] * im[l];
-          }
+          for (int l = 0; l < 2 * kLanes; ++l) sacc[l] += ky * re[l];
         }
       }
     }
   }
 
-  auto lane_sum = [](const double* v) {
+  auto lane_sum = [](const Real* v) {
     double s = 0;
-    for (int l = 0; l < kLanes; ++l) s += v[l];
+    for (int l = 0; l < kLanes; ++l) s += double(v[l]);
     return s;
   };
   out.overlaps.assign(num_overlaps_, cd(0, 0));
-  for (int k = 0; k < nd; ++k) {
-    const double* a = acc.data() + 2 * kLanes * k;
-    out.overlaps[dense_[k].overlap] += dense_[k].factor * cd(lane_sum(a), lane_sum(a + kLanes));
-  }
+  for (int k = 0; k < nd; ++k) out.overlaps[dense_[k].overlap] += dense_[k].factor * cd(acc[2 * k], acc[2 * k + 1]);
   const int nx = int(sample_x_.size()), ny = int(sample_y_.size());
   out.samples.assign(size_t(nx) * ny, cd(0, 0));
   for (int ty = 0; ty < ny; ++ty)
@@ -360,8 +425,8 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
       for (int c = 0; c < 4; ++c) {
         const int sx = c & 1, sy = c >> 1;
         const double sign = (sx ? sx_sign_[tx] : 1.0) * (sy ? sy_sign_[ty] : 1.0);
-        const double* s = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
-        e += sign * minus_i_pow(sx + sy) * cd(lane_sum(s), lane_sum(s + kLanes));
+        const Real* sv = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
+        e += sign * minus_i_pow(sx + sy) * cd(lane_sum(sv), lane_sum(sv + kLanes));
       }
       out.samples[ty * nx + tx] = sample_factor_ * e;
     }
