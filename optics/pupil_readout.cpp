@@ -139,12 +139,12 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
       tx_cos_[u * hp + col] = Real(std::cos(a * xq[col] * ux[u]));
       tx_sin_[u * hp + col] = Real(std::sin(a * xq[col] * ux[u]));
     }
-  ty_cos_.assign(size_t(nvy_) * half_, 0);
-  ty_sin_.assign(size_t(nvy_) * half_, 0);
+  ty_cos_r_.assign(size_t(nvy_) * half_, Real(0));
+  ty_sin_r_.assign(size_t(nvy_) * half_, Real(0));
   for (int v = 0; v < nvy_; ++v)
     for (int row = 0; row < half_; ++row) {
-      ty_cos_[v * half_ + row] = std::cos(a * xq[row] * vy[v]);
-      ty_sin_[v * half_ + row] = std::sin(a * xq[row] * vy[v]);
+      ty_cos_r_[v * half_ + row] = Real(std::cos(a * xq[row] * vy[v]));
+      ty_sin_r_[v * half_ + row] = Real(std::sin(a * xq[row] * vy[v]));
     }
   sample_factor_ = pupil_factor;
 
@@ -261,10 +261,10 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
   thread_local std::vector<double> acc;
   acc.assign(2 * size_t(nd), 0.0);
   const int ns = 4 * nux_ * nvy_;
-  thread_local AlignedVector<Real> sep;                      // [cls][u][v][re/im][lane]
-  sep.assign(2 * size_t(ns) * kLanes, Real(0));
-  thread_local AlignedVector<Real> row_sums;
-  row_sums.resize(8 * size_t(nux_) * kLanes);                 // [u][8 sums][lane]
+  thread_local std::vector<double> sep_d;                   // [cls][u][v][re/im]
+  sep_d.assign(2 * size_t(ns), 0.0);
+  thread_local AlignedVector<Real> row_sums;                 // [u][class re/im][row]; empty rows stay 0
+  row_sums.assign(8 * size_t(nux_) * h, Real(0));
   const int np = degree_ + 1;
   const bool cubic = poly && degree_ <= 3;  // fused fast path: e = c0 + c2 x², o = x (c1 + c3 x²)
   const Real* xcol = xpow_.data() + (degree_ >= 1 ? hp : 0);  // x/R per column (degree >= 1)
@@ -370,50 +370,51 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
         acc[2 * (k0 + j) + 1] += b;
       }
     }
-    // Separable samples: lane-wise row pass over distinct |x|, then the column pass.
+    // Separable samples, row pass: for each distinct |x|, the x-transformed folded fields of this row.
     for (int u = 0; u < nux_; ++u) {
-      const Real* tc = tx_cos_.data() + u * hp;
-      const Real* ts = tx_sin_.data() + u * hp;
-      Real a[8][kLanes] = {};  // local, so the sums stay in registers
-      for (int c0 = 0; c0 < lp; c0 += kLanes) {
-#pragma omp simd
-        for (int l = 0; l < kLanes; ++l) {
-          const int col = c0 + l;
-          a[0][l] += tc[col] * f0r[col];
-          a[1][l] += tc[col] * f0i[col];
-          a[2][l] += ts[col] * f1r[col];
-          a[3][l] += ts[col] * f1i[col];
-          a[4][l] += tc[col] * f2r[col];
-          a[5][l] += tc[col] * f2i[col];
-          a[6][l] += ts[col] * f3r[col];
-          a[7][l] += ts[col] * f3i[col];
-        }
+      const Real* __restrict tc = tx_cos_.data() + u * hp;
+      const Real* __restrict ts = tx_sin_.data() + u * hp;
+      Real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
+#pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5, a6, a7)
+      for (int col = 0; col < lp; ++col) {
+        a0 += tc[col] * f0r[col];
+        a1 += tc[col] * f0i[col];
+        a2 += ts[col] * f1r[col];
+        a3 += ts[col] * f1i[col];
+        a4 += tc[col] * f2r[col];
+        a5 += tc[col] * f2i[col];
+        a6 += ts[col] * f3r[col];
+        a7 += ts[col] * f3i[col];
       }
-      Real* rs = row_sums.data() + 8 * kLanes * u;
-      for (int i = 0; i < 8; ++i)
-        for (int l = 0; l < kLanes; ++l) rs[i * kLanes + l] = a[i][l];
-    }
-    for (int v = 0; v < nvy_; ++v) {
-      const Real yc = Real(ty_cos_[v * h + r]), ys = Real(ty_sin_[v * h + r]);
-      for (int u = 0; u < nux_; ++u) {
-        const Real* rs = row_sums.data() + 8 * kLanes * u;
-        // class order ee, oe, eo, oo; the y kernel is cos for even-y classes, sin for odd-y ones
-        for (int c = 0; c < 4; ++c) {
-          const Real ky = c < 2 ? yc : ys;
-          Real* __restrict sacc = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
-          const Real* __restrict re = rs + 2 * c * kLanes;
-#pragma omp simd
-          for (int l = 0; l < 2 * kLanes; ++l) sacc[l] += ky * re[l];
-        }
-      }
+      // rows[(u*8 + k)*h + r]: k = class*2 + (re, im)
+      Real* rs = row_sums.data() + size_t(u) * 8 * h + r;
+      rs[0 * h] = a0, rs[1 * h] = a1, rs[2 * h] = a2, rs[3 * h] = a3;
+      rs[4 * h] = a4, rs[5 * h] = a5, rs[6 * h] = a6, rs[7 * h] = a7;
     }
   }
 
-  auto lane_sum = [](const Real* v) {
-    double s = 0;
-    for (int l = 0; l < kLanes; ++l) s += double(v[l]);
-    return s;
-  };
+  // Separable samples, column pass: S_c[u][v] = Σ_rows T_c[u][row] · (cos|sin)(v y_row).
+  for (int u = 0; u < nux_; ++u)
+    for (int v = 0; v < nvy_; ++v) {
+      const Real* __restrict yc = ty_cos_r_.data() + size_t(v) * h;
+      const Real* __restrict ys = ty_sin_r_.data() + size_t(v) * h;
+      const Real* __restrict t = row_sums.data() + size_t(u) * 8 * h;
+      double b[8];
+      for (int k = 0; k < 8; ++k) {
+        const Real* __restrict ky = (k >= 4) ? ys : yc;  // ee, oe use cos(v y); eo, oo use sin(v y)
+        const Real* __restrict tk = t + size_t(k) * h;
+        Real sum = 0;
+#pragma omp simd reduction(+ : sum)
+        for (int r = 0; r < h; ++r) sum += ky[r] * tk[r];
+        b[k] = sum;
+      }
+      for (int c = 0; c < 4; ++c) {
+        double* sv = sep_d.data() + 2 * ((c * nux_ + u) * nvy_ + v);
+        sv[0] = b[2 * c];
+        sv[1] = b[2 * c + 1];
+      }
+    }
+
   out.overlaps.assign(num_overlaps_, cd(0, 0));
   for (int k = 0; k < nd; ++k) out.overlaps[dense_[k].overlap] += dense_[k].factor * cd(acc[2 * k], acc[2 * k + 1]);
   const int nx = int(sample_x_.size()), ny = int(sample_y_.size());
@@ -425,8 +426,8 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
       for (int c = 0; c < 4; ++c) {
         const int sx = c & 1, sy = c >> 1;
         const double sign = (sx ? sx_sign_[tx] : 1.0) * (sy ? sy_sign_[ty] : 1.0);
-        const Real* sv = sep.data() + 2 * kLanes * ((c * nux_ + u) * nvy_ + v);
-        e += sign * minus_i_pow(sx + sy) * cd(lane_sum(sv), lane_sum(sv + kLanes));
+        const double* sv = sep_d.data() + 2 * ((c * nux_ + u) * nvy_ + v);
+        e += sign * minus_i_pow(sx + sy) * cd(sv[0], sv[1]);
       }
       out.samples[ty * nx + tx] = sample_factor_ * e;
     }
