@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "core/npy.hpp"
 #include "optics/aperture.hpp"
+#include "optics/disk_harmonics.hpp"
 #include "optics/infinite_screen.hpp"
 #include "optics/shack_hartmann.hpp"
 #include "optics/static_screen.hpp"
@@ -34,11 +35,33 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
     if (dm.basis == "zernike") {
       basis = zernike_dm_basis(pupil_, aperture_, D, dm.num_modes, 1, norm);
     } else {
-      throw ConfigError("dm.basis", "'" + dm.basis + "' is not supported by the modal mirror yet (allowed: zernike)");
+      // Disk harmonics (HCIPy's Neumann set, no piston): mode 0 is still the fixed piston slot, a
+      // uniform map over the aperture, so that the action mapping is the same for both bases.
+      const auto dh = disk_harmonic_basis(pupil_, dm.num_modes - 1, D, DiskBoundary::neumann);
+      basis.modes.push_back(aperture_);
+      basis.names.push_back("piston");
+      for (size_t k = 0; k < dh.size(); ++k) {
+        basis.modes.push_back(dh[k]);
+        basis.names.push_back("DH" + std::to_string(k + 1));
+      }
+      for (auto& m : basis.modes) {
+        double scale = 1;
+        if (norm == ModeNormalisation::peak_to_peak_full_grid) {
+          const auto [lo, hi] = std::minmax_element(m.begin(), m.end());
+          scale = 1.0 / (*hi - *lo);
+        } else {
+          double ss = 0;
+          for (size_t i = 0; i < m.size(); ++i) ss += aperture_[i] != 0 ? m[i] * m[i] : 0.0;
+          scale = 1.0 / std::sqrt(ss / aperture_pixels_);
+        }
+        for (double& v : m) v *= scale;
+      }
     }
     modal_dm_ = std::make_unique<ModalDm>(std::move(basis));
     action_dim_ = dm.num_modes - 1;  // mode 0 is the fixed piston
-    for (int j = 2; j <= dm.num_modes; ++j) action_weights_.push_back(noll_to_nm(j).first - 1 + dm.c_rand);
+    // Reference weights: radial order + (c_rand − 1) for Zernike modes; disk harmonics weight 1 + (c_rand − 1).
+    for (int j = 2; j <= dm.num_modes; ++j)
+      action_weights_.push_back((dm.basis == "zernike" ? noll_to_nm(j).first : 1) - 1 + dm.c_rand);
   } else {
     ZonalDmParams zp;
     zp.actuators_across = dm.actuators_across;

@@ -206,3 +206,45 @@ TEST(FrameStack, StacksObservationsAndActionsOldestFirst) {
 
 }  // namespace
 }  // namespace sapps
+
+namespace sapps {
+namespace {
+
+TEST(AoEnvMirrors, DiskHarmonicAndZonalMirrorsDriveTheEnv) {
+  for (const std::vector<std::string>& sets :
+       {std::vector<std::string>{"dm.basis=disk_harmonic", "sim.pupil_pixels=64"},
+        std::vector<std::string>{"dm.type=zonal", "dm.actuators_across=6", "sim.pupil_pixels=64"}}) {
+    auto system = make_system(sets);
+    auto env = AoEnv::create(system, 0, 1);
+    std::vector<double> obs;
+    Info info;
+    env->reset(1, obs, info);
+    Transition flat, pushed;
+    env->measure_now(nullptr, flat);
+    std::vector<double> a(env->action_space().size(), 0.0);
+    a[0] = 0.8;
+    env->step(a, pushed);
+    EXPECT_TRUE(std::isfinite(pushed.reward));
+    EXPECT_NE(pushed.info.get("coupling"), flat.info.get("coupling")) << sets[0];
+  }
+}
+
+TEST(AoEnvMirrors, ZonalActuatorLagIsFirstOrder) {
+  auto system = make_system({"dm.type=zonal", "dm.actuators_across=6", "sim.pupil_pixels=64",
+                             "dm.lag_time_constant=2e-4", "atmosphere.enabled=false"});
+  auto env = AoEnv::create(system, 0, 1);
+  std::vector<double> obs;
+  Info info;
+  env->reset(1, obs, info);
+  std::vector<double> a(env->action_space().size(), 0.0);
+  a[3] = 1.0;  // one actuator to full command
+  Transition t;
+  const double target = system->config().dm.actuator_stroke, k = 1 - std::exp(-1e-4 / 2e-4);
+  for (int s = 1; s <= 4; ++s) {
+    env->step(a, t);
+    EXPECT_NEAR(env->actuators()[3], target * (1 - std::pow(1 - k, s)), 1e-12 * target) << s;
+  }
+}
+
+}  // namespace
+}  // namespace sapps
