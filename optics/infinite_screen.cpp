@@ -300,9 +300,11 @@ constexpr double kSplinePoles[2] = {-0.430575347099973791851434783493520110, -0.
 constexpr int kSplinePad = 12;  // scipy pads 12 px by edge replication for mode 'nearest'
 
 // In-place IIR prefilter of m columns of n rows (column-major, column c at coef + c·n), with
-// scipy's mirror initialisation, one pole at a time. Loops run over rows, so they vectorise.
+// scipy's mirror initialisation (ni_splines.c), one pole at a time. The loops run over rows, so
+// they vectorise.
 template <class Real>
 void spline5_prefilter(Real* coef, int m, int n) {
+  const int rows = n;
   auto col = [&](int c) { return coef + size_t(c) * n; };
   for (const double zd : kSplinePoles) {
     const Real z = Real(zd);
@@ -312,33 +314,59 @@ void spline5_prefilter(Real* coef, int m, int n) {
     const Real zn1r = Real(zn1);
     Real* c0 = col(0);
     const Real* cl = col(m - 1);
-    for (int iy = 0; iy < n; ++iy) c0[iy] += zn1r * cl[iy];
+    for (int iy = 0; iy < rows; ++iy) c0[iy] += zn1r * cl[iy];
     double zi = zd;
     for (int i = 1; i < m - 1 && std::abs(zi) > 1e-20; ++i, zi *= zd) {
       const Real zr = Real(zi);
       const Real* ci = col(i);
       const Real* cm = col(m - 1 - i);
-      for (int iy = 0; iy < n; ++iy) c0[iy] += zr * (ci[iy] + zn1r * cm[iy]);
+      for (int iy = 0; iy < rows; ++iy) c0[iy] += zr * (ci[iy] + zn1r * cm[iy]);
     }
     const Real norm = Real(1.0 / (1.0 - zn1 * zn1));
-    for (int iy = 0; iy < n; ++iy) c0[iy] *= norm;
-    // Causal pass.
-    for (int i = 1; i < m; ++i) {
-      Real* ci = col(i);
-      const Real* cp = col(i - 1);
-      for (int iy = 0; iy < n; ++iy) ci[iy] += z * cp[iy];
-    }
-    // Anti-causal initialisation (_init_anticausal_mirror) and pass.
-    {
-      Real* cl2 = col(m - 1);
-      const Real* cp = col(m - 2);
-      const Real k = Real(zd / (zd * zd - 1.0));
-      for (int iy = 0; iy < n; ++iy) cl2[iy] = (z * cp[iy] + cl2[iy]) * k;
-    }
-    for (int i = m - 2; i >= 0; --i) {
-      Real* ci = col(i);
-      const Real* cn = col(i + 1);
-      for (int iy = 0; iy < n; ++iy) ci[iy] = z * (cn[iy] - ci[iy]);
+    for (int iy = 0; iy < rows; ++iy) c0[iy] *= norm;
+    // Causal pass, then anti-causal initialisation (_init_anticausal_mirror) and pass. In blocks of
+    // kBlock rows whose running value stays in registers (the loads of c[i-1] would otherwise
+    // dominate), wide enough to hide the FMA latency of the recursion.
+    constexpr int kBlock = 64 / sizeof(Real) * 4;  // 4 cache lines: 8 AVX vectors of float
+    const Real k = Real(zd / (zd * zd - 1.0));
+    for (int b0 = 0; b0 < rows; b0 += kBlock) {
+      if (rows - b0 >= kBlock) {
+        using Block = Eigen::Array<Real, kBlock, 1>;
+        using BlockMap = Eigen::Map<Block, Eigen::Unaligned>;
+        Block run = BlockMap(col(0) + b0);
+        for (int i = 1; i < m; ++i) {
+          BlockMap ci(col(i) + b0);
+          run = ci + z * run;
+          ci = run;
+        }
+        // run = c[m-1] (causal); c[m-1] = (z c[m-2] + c[m-1]) k.
+        {
+          run = (z * BlockMap(col(m - 2) + b0) + run) * k;
+          BlockMap(col(m - 1) + b0) = run;
+        }
+        for (int i = m - 2; i >= 0; --i) {
+          BlockMap ci(col(i) + b0);
+          run = z * (run - ci);
+          ci = run;
+        }
+      } else {
+        const int w = rows - b0;
+        for (int i = 1; i < m; ++i) {
+          Real* ci = col(i) + b0;
+          const Real* cp = col(i - 1) + b0;
+          for (int l = 0; l < w; ++l) ci[l] += z * cp[l];
+        }
+        {
+          Real* cl2 = col(m - 1) + b0;
+          const Real* cp = col(m - 2) + b0;
+          for (int l = 0; l < w; ++l) cl2[l] = (z * cp[l] + cl2[l]) * k;
+        }
+        for (int i = m - 2; i >= 0; --i) {
+          Real* ci = col(i) + b0;
+          const Real* cn = col(i + 1) + b0;
+          for (int l = 0; l < w; ++l) ci[l] = z * (cn[l] - ci[l]);
+        }
+      }
     }
   }
 }
