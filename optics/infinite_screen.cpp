@@ -29,9 +29,9 @@ InfiniteScreenModel::InfiniteScreenModel(const Grid& grid, double L0, uint64_t s
   if (!(extra_pixel_p > 0) || !(extra_pixel_p <= 1))
     throw InputError("InfiniteScreenModel: extra_pixel_p must be in (0, 1], got " + std::to_string(extra_pixel_p));
 
-  // Stencil: columns n-1 and n-2, plus per row one pixel at distance d = (Geometric(0.5) + 1) mod n
-  // from the entering edge, as the reference; d < 2 (a wrap onto the two full columns, probability
-  // ~2^-(n-2)) is redrawn.
+  // Stencil: columns n-1 and n-2, plus per row one pixel at distance d = (Geometric(p) + 1) mod n
+  // from the entering edge (the reference: p = 0.5); d < 2 (a wrap onto the two full columns,
+  // probability ~(1-p)^(n-2)) is redrawn.
   Rng rng(stencil_seed, 0x5712C11);
   extra_column_.resize(n);
   for (int iy = 0; iy < n; ++iy) {
@@ -47,7 +47,7 @@ InfiniteScreenModel::InfiniteScreenModel(const Grid& grid, double L0, uint64_t s
   std::vector<double> table(size_t(tx) * n);
   for (int dx = 0; dx < tx; ++dx)
     for (int dy = 0; dy < n; ++dy) {
-      if (dy < tx && dy < dx && dx < n) {  // symmetric in (dx, dy): reuse
+      if (dy < dx && dx < n) {  // symmetric in (dx, dy): row dy is done already
         table[size_t(dx) * n + dy] = table[size_t(dy) * n + dx];
         continue;
       }
@@ -327,7 +327,7 @@ void spline5_prefilter(Real* coef, int m, int n) {
     // Causal pass, then anti-causal initialisation (_init_anticausal_mirror) and pass. In blocks of
     // kBlock rows whose running value stays in registers (the loads of c[i-1] would otherwise
     // dominate), wide enough to hide the FMA latency of the recursion.
-    constexpr int kBlock = 64 / sizeof(Real) * 4;  // 4 cache lines: 8 AVX vectors of float
+    constexpr int kBlock = 64 / sizeof(Real) * 4;  // 4 cache lines = 8 AVX vectors
     const Real k = Real(zd / (zd * zd - 1.0));
     for (int b0 = 0; b0 < rows; b0 += kBlock) {
       if (rows - b0 >= kBlock) {
@@ -400,6 +400,7 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
   stencil_.assign(3 * size_t(n_), Real(0));
   noise_.assign(n_, Real(0));
   innovation_.assign(n_, Real(0));
+  pointers_.assign(n_ + 8, nullptr);
   dirty_ = false;  // flat screen, flat output
 }
 
@@ -525,9 +526,8 @@ void InfiniteScreen<Real>::update_spline_coefficients() {
   // Transpose the screen into columns kSplinePad .. kSplinePad+n-1 (column-major), replicate the
   // edge columns into the pads (scipy's np.pad mode 'edge'), then filter along x.
   Real* c = coeffs_.data();
-  std::vector<const Real*> rows(n);
-  for (int iy = 0; iy < n; ++iy) rows[iy] = row(iy);
-  transpose_columns(rows.data(), n, c + size_t(kSplinePad) * n);
+  for (int iy = 0; iy < n; ++iy) pointers_[iy] = row(iy);
+  transpose_columns(pointers_.data(), n, c + size_t(kSplinePad) * n);
   for (int k = 0; k < kSplinePad; ++k) {
     std::memcpy(c + size_t(k) * n, c + size_t(kSplinePad) * n, sizeof(Real) * n);
     std::memcpy(c + size_t(kSplinePad + n + k) * n, c + size_t(kSplinePad + n - 1) * n, sizeof(Real) * n);
@@ -571,9 +571,8 @@ void InfiniteScreen<Real>::compute_phase(Real* out) {
       for (int t = 0; t < 6; ++t) w[t] = Real(wd[t] * gain);
       // Output column j samples the padded coordinate j + kSplinePad + f: six knots from
       // j + kSplinePad + fl - 2.
-      std::vector<const Real*> cols(n + 5);
-      for (int i = 0; i < n + 5; ++i) cols[i] = coeffs_.data() + size_t(i + kSplinePad + fl - 2) * n;
-      columns_to_rows(cols.data(), w, 6, n, out);
+      for (int i = 0; i < n + 5; ++i) pointers_[i] = coeffs_.data() + size_t(i + kSplinePad + fl - 2) * n;
+      columns_to_rows(pointers_.data(), w, 6, n, out);
       return;
     }
   }

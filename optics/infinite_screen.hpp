@@ -135,6 +135,7 @@ class InfiniteScreen {
   AlignedVector<Real> stencil_;   // 3n
   AlignedVector<Real> noise_;     // n
   AlignedVector<Real> innovation_;  // n
+  std::vector<const Real*> pointers_;  // column/row pointer table of the spline path (n + 8)
 };
 
 extern template class InfiniteScreen<float>;

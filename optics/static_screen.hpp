@@ -18,7 +18,7 @@
 //
 // Units: radians at the wavelength that r0 refers to. The weights are stored for r0 = 1 m and
 // scaled by r0^(-5/6) per call, so one generator serves every r0.
-// Thread safety: generate*() is const and uses only local scratch; FFTW plans are made in the
+// Thread safety: generate*() is const and uses only per-thread scratch; FFTW plans are made in the
 // constructor under fftw_planner_mutex() (FFTW's planner is not thread-safe; new-array execute is).
 #include <cmath>
 #include <cstddef>
