@@ -405,6 +405,13 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
 }
 
 template <class Real>
+InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const StaticScreenGenerator& generator, double r0,
+                                     const double* initial_screen, ShiftInterpolation interpolation)
+    : InfiniteScreen(model, generator, r0, interpolation) {
+  set_screen(initial_screen);
+}
+
+template <class Real>
 void InfiniteScreen<Real>::reset(Rng& rng) {
   // Generate straight into the output buffer: it is also the unshifted phase.
   generator_->generate(rng, r0_, out_.data());

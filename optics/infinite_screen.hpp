@@ -5,7 +5,8 @@
 //
 // MODEL (immutable, shared by every env): the stencil and the two operators, for r0 = 1 m:
 //   new column x (n px, one δ beyond ix = n-1) given the stencil z (3n px: columns n-1 and n-2,
-//   plus one pixel per row at column n-1-d_iy, d_iy = Geometric(0.5) + 1 >= 2):
+//   plus one pixel per row at column n-1-d_iy, d_iy = Geometric(p) + 1 >= 2, p = 0.5 as the
+//   reference):
 //     A = C_xz C_zz⁻¹ (n × 3n),   B Bᵀ = C_xx - A C_zx (B lower triangular, n × n),
 //   so that a new column is A z + r0^(-5/6) B r with r ~ N(0, I). (The reference scales B by
 //   sqrt(Cn²) in its rad·m units; here phases are radians at the wavelength of r0.)
@@ -19,6 +20,13 @@
 // to even, as numpy) and the remainder s = c - round(c/δ)·δ ∈ [-δ/2, δ/2] is applied by
 // interpolation: phase[iy][ix] = S(iy, ix + s/δ), edge values replicated beyond the
 // screen ('nearest'). A zero remainder returns the stored screen exactly.
+//
+// Statistics (tests/screens/test_screen_statistics.cpp): with the reference's stencil (p = 0.5,
+// extra pixels within ~10 columns of the edge) extruded screens keep the small scales and the
+// statistics along y, but lose large-scale structure along x (L0 = 10 m, after 2 widths:
+// D_x(120 px) about -18 %, tip/tilt-removed variance about +5 %, growing with distance; HCIPy
+// notes the same flaw for large outer scales). p = 0.05 (mean 20 columns back) matches theory
+// within the sampling error at the same cost.
 #include <cstdint>
 #include <vector>
 
@@ -45,7 +53,7 @@ class InfiniteScreenModel {
 
   // Builds the stencil (from stencil_seed) and A, B. Needs grid.n >= 4.
   // extra_pixel_p: parameter of the geometric law of the extra pixels' distance (0.5: the
-  // reference; smaller values reach further back, see the note on statistics in the report).
+  // reference; smaller values reach further back, see "Statistics" above).
   InfiniteScreenModel(const Grid& grid, double L0, uint64_t stencil_seed = 0, double extra_pixel_p = 0.5);
 
   const Grid& grid() const { return grid_; }
@@ -81,6 +89,10 @@ class InfiniteScreen {
   // reset() or set_screen().
   InfiniteScreen(const InfiniteScreenModel& model, const StaticScreenGenerator& generator, double r0,
                  ShiftInterpolation interpolation = ShiftInterpolation::spline5);
+  // Replay: starts from this fixed n×n screen (row-major, radians at the wavelength of r0), as
+  // set_screen(); r0 then only scales the columns extruded beyond it.
+  InfiniteScreen(const InfiniteScreenModel& model, const StaticScreenGenerator& generator, double r0,
+                 const double* initial_screen, ShiftInterpolation interpolation = ShiftInterpolation::spline5);
 
   // A fresh independent screen from the generator; distance and time back to 0.
   void reset(Rng& rng);

@@ -222,9 +222,10 @@ TEST(InfiniteScreen, ReplaysAFixedScreenAndExtrudesBeyondIt) {
   const NpyArray fixture = load_npy(std::string(SAPPS_TEST_DATA) + "/ao-reference/screen_101.npy");
   ASSERT_EQ(fixture.shape, (std::vector<int64_t>{240, 240}));
   const int n = 240;
-  InfiniteScreen<double> screen(s.model, s.gen, 0.0631542);
-  screen.set_screen(fixture.data.data());
+  InfiniteScreen<double> screen(s.model, s.gen, 0.0631542, fixture.data.data());
   EXPECT_EQ(std::memcmp(screen.phase(), fixture.data.data(), fixture.data.size() * sizeof(double)), 0);
+  InfiniteScreen<float> as_float(s.model, s.gen, 0.0631542, fixture.data.data(), ShiftInterpolation::cubic);
+  for (size_t i = 0; i < fixture.data.size(); i += 997) EXPECT_EQ(as_float.phase()[i], float(fixture.data[i]));
   Rng rng(2);
   screen.advance(s.grid.delta, rng);
   const double* p = screen.phase();
