@@ -1,4 +1,6 @@
 // The `sapps` command line: thin, it parses, loads the config and calls down.
+#include <malloc.h>
+
 #include <iostream>
 
 #include "apps/cli.hpp"
@@ -6,6 +8,10 @@
 
 int main(int argc, char** argv) {
   using namespace sapps;
+  // Keep large blocks (Eigen's packing buffers, screens) in the heap instead of returning them to
+  // the OS after each use: glibc's defaults make every such allocation page-fault.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"sapps: wavefront-sensorless adaptive optics simulation and smooth RL"};
   app.require_subcommand(1);
   cli::add_env_commands(app);

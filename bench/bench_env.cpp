@@ -1,5 +1,7 @@
 // Speed of the WSL-AO env (acceptance figures of issue 2, recorded in BENCHMARKS.md).
 #include <benchmark/benchmark.h>
+
+#include "bench/malloc_tuning.hpp"
 #include <malloc.h>
 
 #include <memory>

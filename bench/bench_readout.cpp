@@ -1,6 +1,8 @@
 // The fused per-step optics kernel (phase, exp(iφ), fibre overlaps, detector samples) at 240².
 #include <benchmark/benchmark.h>
 
+#include "bench/malloc_tuning.hpp"
+
 #include <cmath>
 
 #include "core/rng.hpp"

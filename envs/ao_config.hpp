@@ -27,6 +27,7 @@ struct AoConfig {
     std::string screen_file;            // .npy, radians at sim.wavelength; replaces the random initial screen
     std::string shift_interpolation = "spline5";  // spline5 (reference) | cubic | linear
     int static_oversampling = 16;       // low-frequency grid refinement of the initial screen
+    double stencil_extra_pixel_p = 0.5; // extrusion stencil: geometric(p) offset of the extra pixel per row (0.5: reference)
   } atmosphere;
 
   struct Dm {

@@ -77,6 +77,7 @@ const KeySpec kKeys[] = {
     {SAPPS_KEY(atmosphere, screen_file), {}, "", "initial screen from a .npy file (radians at sim.wavelength, pupil_pixels²); empty = random screen"},
     {SAPPS_KEY(atmosphere, shift_interpolation), {}, "spline5|cubic|linear", "sub-pixel shift of the moving screen: spline5 = the reference's quintic B-spline, cubic, linear"},
     {SAPPS_KEY(atmosphere, static_oversampling), closed(1, 64), "", "low-frequency refinement factor of the initial screen's spectrum (1 = none)"},
+    {SAPPS_KEY(atmosphere, stencil_extra_pixel_p), closed(0.001, 1), "", "extrusion stencil: the extra pixel of each row lies a geometric(p) number of pixels from the edge; 0.5 is the reference (its screens lose large-scale x structure, D_x(120 px) about 17% low); 0.05 restores the statistics"},
 
     // [dm]
     {SAPPS_KEY(dm, type), {}, "modal|zonal", "deformable mirror: modal (a mode basis) or zonal (actuators with Gaussian influence)"},

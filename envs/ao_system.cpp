@@ -153,7 +153,8 @@ int AoSystem::num_actuators() const { return modal_dm_ ? modal_dm_->num_modes() 
 
 const InfiniteScreenModel& AoSystem::infinite_screens() const {
   std::call_once(infinite_once_, [this] {
-    infinite_screens_ = std::make_unique<InfiniteScreenModel>(pupil_, config_.atmosphere.outer_scale, 0);
+    infinite_screens_ = std::make_unique<InfiniteScreenModel>(pupil_, config_.atmosphere.outer_scale, 0,
+                                                              config_.atmosphere.stencil_extra_pixel_p);
   });
   return *infinite_screens_;
 }

@@ -146,7 +146,7 @@ TEST(ConfigPresets, PhysicalFixesTheOddities) {
   const AoConfig thesis = load_ao_config("thesis", {}, kConfigDir);
   const std::vector<std::string> expected = {
       "sim.precision",          "sim.pupil_pixels",          "sim.wavelength",
-      "sim.science_wavelength", "atmosphere.r0_wavelength",  "atmosphere.shift_interpolation",
+      "sim.science_wavelength", "atmosphere.r0_wavelength",  "atmosphere.shift_interpolation", "atmosphere.stencil_extra_pixel_p",
       "dm.normalisation",       "dm.piston_weight",          "fiber.type",
       "detector.type",          "observation.dtype",         "observation.max",
       "reward.coupling_normaliser", "shack_hartmann.calibration"};
@@ -180,7 +180,7 @@ TEST(ConfigPresets, RequiredKeysExist) {
                           "atmosphere.screen_file", "sim.precision", "shack_hartmann.photon_noise"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
   // One registry entry per member of AoConfig: 6 + 10 + 12 + 2 + 8 + 7 + 2 + 8 + 2 + 9 + 3.
-  EXPECT_EQ(keys.size(), 69u);
+  EXPECT_EQ(keys.size(), 70u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";
