@@ -42,6 +42,9 @@ endfunction()
 
 sapps_floor(sapps_core core Threads::Threads PNG::PNG)
 sapps_floor(sapps_optics optics sapps_core Eigen3::Eigen PkgConfig::FFTW3)
+# The readout kernel's AVX-512 copy; the code picks it at run time only on CPUs that have it.
+set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512dq;-mavx512bw;-mprefer-vector-width=512")
 sapps_floor(sapps_envs envs sapps_optics PkgConfig::TOMLPP nlohmann_json::nlohmann_json)
 sapps_floor(sapps_control control sapps_envs)
 

@@ -8,6 +8,12 @@
 #include <cstdint>
 
 namespace sapps {
+// Tagged by instruction set: units compiled with AVX-512 (the readout kernel) get their own copy.
+#if defined(__AVX512F__)
+inline namespace isa_avx512 {
+#else
+inline namespace isa_base {
+#endif
 
 template <typename Real>
 struct SincosTraits;
@@ -53,4 +59,5 @@ template <typename Real>
   cos_out = std::bit_cast<Real>(std::bit_cast<Bits>(swap ? s : c) ^ sign_c);
 }
 
+}  // inline namespace
 }  // namespace sapps

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/aligned.hpp"
+#include "optics/pupil_readout_view.hpp"
 #include "optics/grid.hpp"
 
 namespace sapps {
@@ -66,6 +67,7 @@ class PupilReadout {
   int padded_ = 0;
   AlignedVector<Real> mask_;               // 1 inside the aperture, 0 in padding
   std::vector<DenseKernel> dense_;
+  std::vector<DenseKernelView<Real>> dense_views_;
   // Separable samples: distinct |x| (|y|) values and their kernels over columns (rows).
   std::vector<double> sample_x_, sample_y_;
   std::vector<int> sx_index_, sy_index_;     // sample -> distinct-abs index

@@ -156,3 +156,28 @@ TEST(ReferenceOptics, DeterministicVectorsFloat32) { check_vectors<float>(1e-4);
 
 }  // namespace
 }  // namespace sapps
+
+namespace sapps {
+namespace {
+
+TEST(ReadoutIsa, Avx2AndAvx512KernelsAgree) {
+  if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx512vl") || !__builtin_cpu_supports("avx512dq") ||
+      !__builtin_cpu_supports("avx512bw"))
+    GTEST_SKIP() << "this CPU has no AVX-512: only the AVX2 kernel runs";
+  Thesis t;
+  PupilReadout<double> readout(t.spec());
+  const auto npy = load_npy(std::string(SAPPS_TEST_DATA) + "/ao-reference/screen_102.npy");
+  std::vector<double> poly(16, 0.0);
+  poly[1] = 0.3;  // a tilt in turns
+  ReadoutResult a, b;
+  const ReadoutIsa before = set_readout_isa(ReadoutIsa::avx2);
+  readout.evaluate(npy.data.data(), nullptr, poly.data(), a);
+  set_readout_isa(ReadoutIsa::avx512);
+  readout.evaluate(npy.data.data(), nullptr, poly.data(), b);
+  set_readout_isa(before);
+  for (size_t i = 0; i < a.samples.size(); ++i) EXPECT_LT(std::abs(a.samples[i] - b.samples[i]), 1e-12 * std::abs(a.samples[i]));
+  for (size_t i = 0; i < a.overlaps.size(); ++i) EXPECT_LT(std::abs(a.overlaps[i] - b.overlaps[i]), 1e-12 * (std::abs(a.overlaps[i]) + 1e-3));
+}
+
+}  // namespace
+}  // namespace sapps

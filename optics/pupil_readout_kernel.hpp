@@ -1,0 +1,266 @@
+#pragma once
+// The fused per-row kernel of PupilReadout (see pupil_readout.hpp), written once and compiled
+// twice: pupil_readout_avx2.cpp (8 float lanes, the portable baseline) and pupil_readout_avx512.cpp
+// (16 lanes), chosen at run time by readout_isa(). Each includer defines SAPPS_READOUT_NS and
+// SAPPS_READOUT_LANES, so the two copies never share a symbol.
+#include <algorithm>
+#include <cmath>
+#include "core/sincos.hpp"
+#include "optics/pupil_readout_view.hpp"
+
+namespace sapps::SAPPS_READOUT_NS {
+
+inline int round_up16(int v) { return (v + 15) / 16 * 16; }
+
+// Lane-wise partial sums: 8 independent accumulators per quantity, so that the loops vectorise
+// without reassociation and the horizontal sums happen once per evaluation, not once per row.
+constexpr int kLanes = SAPPS_READOUT_LANES;
+
+template <typename Real>
+struct RowInputs {
+  const Real* x;                                   // x/R per column
+  const Real *even_p, *odd_p, *even_m, *odd_m;     // general polynomial parts (turns)
+  const Real *sp, *sm, *ep, *em;                   // screen / extra rows at +y, −y (from the centre)
+  const Real* mask;
+  Real inv2pi;
+  Real cp[4], cm[4];                               // cubic polynomial coefficients of the row at ±y
+  Real* out[8];                                    // folded fields: ee re, im, oe, eo, oo
+};
+
+// One row: phase at the four mirror pixels, exp(iφ) and the Hadamard folding into parity classes.
+// kPoly: 0 cubic (fused), 1 precomputed parts, 2 none. Compile-time flags keep the loop branch-free.
+template <typename Real, int kPoly, bool kScreen, bool kExtra>
+[[gnu::noinline]] void row_pass(const RowInputs<Real>& in, int begin, int end) noexcept {
+  Real* __restrict f0r = in.out[0];
+  Real* __restrict f0i = in.out[1];
+  Real* __restrict f1r = in.out[2];
+  Real* __restrict f1i = in.out[3];
+  Real* __restrict f2r = in.out[4];
+  Real* __restrict f2i = in.out[5];
+  Real* __restrict f3r = in.out[6];
+  Real* __restrict f3i = in.out[7];
+  const Real p0 = in.cp[0], p1 = in.cp[1], p2 = in.cp[2], p3 = in.cp[3];
+  const Real m0 = in.cm[0], m1 = in.cm[1], m2 = in.cm[2], m3 = in.cm[3];
+  const Real k = in.inv2pi;
+#pragma omp simd
+  for (int col = begin; col < end; ++col) {
+    Real t0, t1, t2, t3;
+    if constexpr (kPoly == 0) {
+      const Real x = in.x[col], x2 = x * x;
+      const Real ep = p0 + p2 * x2, op = x * (p1 + p3 * x2);
+      const Real em = m0 + m2 * x2, om = x * (m1 + m3 * x2);
+      t0 = ep + op, t1 = ep - op, t2 = em + om, t3 = em - om;
+    } else if constexpr (kPoly == 1) {
+      t0 = in.even_p[col] + in.odd_p[col], t1 = in.even_p[col] - in.odd_p[col];
+      t2 = in.even_m[col] + in.odd_m[col], t3 = in.even_m[col] - in.odd_m[col];
+    } else {
+      t0 = t1 = t2 = t3 = Real(0);
+    }
+    if constexpr (kScreen) {
+      t0 += in.sp[col] * k;
+      t1 += in.sp[-1 - col] * k;
+      t2 += in.sm[col] * k;
+      t3 += in.sm[-1 - col] * k;
+    }
+    if constexpr (kExtra) {
+      t0 += in.ep[col] * k;
+      t1 += in.ep[-1 - col] * k;
+      t2 += in.em[col] * k;
+      t3 += in.em[-1 - col] * k;
+    }
+    Real s0, c0, s1, c1, s2, c2, s3, c3;
+    sincos_turns(t0, s0, c0);
+    sincos_turns(t1, s1, c1);
+    sincos_turns(t2, s2, c2);
+    sincos_turns(t3, s3, c3);
+    const Real m = in.mask[col];
+    const Real cpp = c0 + c1, cmm = c0 - c1, dpp = c2 + c3, dmm = c2 - c3;
+    const Real spp = s0 + s1, smm = s0 - s1, tpp = s2 + s3, tmm = s2 - s3;
+    f0r[col] = m * (cpp + dpp);
+    f0i[col] = m * (spp + tpp);
+    f1r[col] = m * (cmm + dmm);
+    f1i[col] = m * (smm + tmm);
+    f2r[col] = m * (cpp - dpp);
+    f2i[col] = m * (spp - tpp);
+    f3r[col] = m * (cmm - dmm);
+    f3i[col] = m * (smm - tmm);
+  }
+}
+
+template <typename Real>
+void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const Real* extra, const double* poly,
+                    const ReadoutScratch<Real>& buf) {
+  const int h = kv.half, n = kv.n;
+  const int hp = round_up16(h);
+  const Real inv2pi = Real(kv.screen_scale / (2 * M_PI));
+  // Row scratch: the 4 folded fields (re, im) and, for general polynomials, the mirror's even and
+  // odd parts in x at +y and −y.
+  Real* scratch = buf.fields;  // 12 * hp
+  Real* fre[4];
+  Real* fim[4];
+  for (int c = 0; c < 4; ++c) {
+    fre[c] = scratch + (2 * c) * hp;
+    fim[c] = scratch + (2 * c + 1) * hp;
+  }
+  Real* even_p = scratch + 8 * hp;
+  Real* odd_p = scratch + 9 * hp;
+  Real* even_m = scratch + 10 * hp;
+  Real* odd_m = scratch + 11 * hp;
+
+  const int nd = kv.num_dense;
+  double* acc = buf.dense_sums;  // 2 * nd, zeroed by the caller
+  double* sep_d = buf.sample_sums;  // [cls][u][v][re/im]
+  Real* row_sums = buf.row_sums;  // [u][class re/im][row], zeroed by the caller (empty rows stay 0)
+  const int np = kv.degree + 1;
+  const bool cubic = poly && kv.degree <= 3;  // fused fast path: e = c0 + c2 x², o = x (c1 + c3 x²)
+  const Real* xcol = kv.xpow + (kv.degree >= 1 ? hp : 0);  // x/R per column (degree >= 1)
+  const Real* scr = screen;
+  const Real* ext = extra;
+
+  for (int r = 0; r < h; ++r) {
+    const int len = kv.row_len[r];
+    if (len == 0) continue;
+    const int lp = round_up16(len);  // padded columns carry mask 0
+    const int iy_p = h + r, iy_m = h - 1 - r;
+    const Real* mask = kv.mask + kv.row_offset[r];
+
+    // Mirror polynomial coefficients of this row, in turns: c_a(±y) = Σ_b poly[a][b] (±y)^b.
+    Real cp[16] = {}, cm[16] = {};
+    if (poly) {
+      for (int ia = 0; ia < np; ++ia) {
+        double vp = 0, vm = 0;
+        for (int ib = 0; ib < np; ++ib) {
+          const double term = poly[ia * np + ib] * kv.ypow[ib * h + r];
+          vp += term;
+          vm += (ib & 1) ? -term : term;
+        }
+        cp[ia] = Real(vp);
+        cm[ia] = Real(vm);
+      }
+    }
+    if (poly && !cubic) {
+      for (int col = 0; col < lp; ++col) even_p[col] = odd_p[col] = even_m[col] = odd_m[col] = Real(0);
+      for (int ia = 0; ia < np; ++ia) {
+        const Real* xp = kv.xpow + ia * hp;
+        Real* ep = (ia & 1) ? odd_p : even_p;
+        Real* em = (ia & 1) ? odd_m : even_m;
+        const Real a_p = cp[ia], a_m = cm[ia];
+#pragma omp simd
+        for (int col = 0; col < lp; ++col) {
+          ep[col] += a_p * xp[col];
+          em[col] += a_m * xp[col];
+        }
+      }
+    }
+    const Real p0 = cp[0], p1 = cp[1], p2 = cp[2], p3 = cp[3];
+    const Real m0 = cm[0], m1 = cm[1], m2 = cm[2], m3 = cm[3];
+    // Map rows at +y and −y; the −x pixels run backwards from the centre.
+    const Real* sp = scr ? scr + iy_p * n + h : nullptr;
+    const Real* sm = scr ? scr + iy_m * n + h : nullptr;
+    const Real* xp_ = ext ? ext + iy_p * n + h : nullptr;
+    const Real* xm_ = ext ? ext + iy_m * n + h : nullptr;
+    Real* f0r = fre[0];
+    Real* f0i = fim[0];
+    Real* f1r = fre[1];
+    Real* f1i = fim[1];
+    Real* f2r = fre[2];
+    Real* f2i = fim[2];
+    Real* f3r = fre[3];
+    Real* f3i = fim[3];
+    // Phase in turns at (+x,+y), (−x,+y), (+x,−y), (−x,−y), exp(iφ), and the parity folding: one pass.
+    RowInputs<Real> in{xcol, even_p, odd_p, even_m, odd_m, sp, sm, xp_, xm_, mask, inv2pi,
+                       {p0, p1, p2, p3}, {m0, m1, m2, m3}, {f0r, f0i, f1r, f1i, f2r, f2i, f3r, f3i}};
+    const int mode = (cubic ? 0 : poly ? 1 : 2) * 4 + (sp ? 2 : 0) + (xp_ ? 1 : 0);
+    // Columns [0, len) read the maps; the padding [len, lp) carries phase 0 and mask 0.
+    switch (mode) {
+      case 0: row_pass<Real, 0, false, false>(in, 0, len); break;
+      case 1: row_pass<Real, 0, false, true>(in, 0, len); break;
+      case 2: row_pass<Real, 0, true, false>(in, 0, len); break;
+      case 3: row_pass<Real, 0, true, true>(in, 0, len); break;
+      case 4: row_pass<Real, 1, false, false>(in, 0, len); break;
+      case 5: row_pass<Real, 1, false, true>(in, 0, len); break;
+      case 6: row_pass<Real, 1, true, false>(in, 0, len); break;
+      case 7: row_pass<Real, 1, true, true>(in, 0, len); break;
+      case 8: row_pass<Real, 2, false, false>(in, 0, len); break;
+      case 9: row_pass<Real, 2, false, true>(in, 0, len); break;
+      case 10: row_pass<Real, 2, true, false>(in, 0, len); break;
+      default: row_pass<Real, 2, true, true>(in, 0, len); break;
+    }
+    row_pass<Real, 2, false, false>(in, len, lp);
+    // Dense kernels (fibre modes), four at a time so that their sums stay in registers.
+    for (int k0 = 0; k0 < nd; k0 += 4) {
+      const int kn = nd - k0 < 4 ? nd - k0 : 4;
+      const Real* w[4];
+      const Real* er[4];
+      const Real* ei[4];
+      for (int j = 0; j < 4; ++j) {
+        const DenseKernelView<Real>& kern = kv.dense[k0 + (j < kn ? j : kn - 1)];
+        w[j] = kern.weights + kv.row_offset[r];
+        er[j] = fre[kern.cls];
+        ei[j] = fim[kern.cls];
+      }
+      Real sr[4][kLanes] = {}, si[4][kLanes] = {};
+      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+        for (int j = 0; j < 4; ++j) {
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            sr[j][l] += w[j][c0 + l] * er[j][c0 + l];
+            si[j][l] += w[j][c0 + l] * ei[j][c0 + l];
+          }
+        }
+      }
+      for (int j = 0; j < kn; ++j) {
+        Real a = 0, b = 0;
+        for (int l = 0; l < kLanes; ++l) a += sr[j][l], b += si[j][l];
+        acc[2 * (k0 + j)] += a;
+        acc[2 * (k0 + j) + 1] += b;
+      }
+    }
+    // Separable samples, row pass: for each distinct |x|, the x-transformed folded fields of this row.
+    for (int u = 0; u < kv.nux; ++u) {
+      const Real* __restrict tc = kv.tx_cos + u * hp;
+      const Real* __restrict ts = kv.tx_sin + u * hp;
+      Real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
+#pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5, a6, a7)
+      for (int col = 0; col < lp; ++col) {
+        a0 += tc[col] * f0r[col];
+        a1 += tc[col] * f0i[col];
+        a2 += ts[col] * f1r[col];
+        a3 += ts[col] * f1i[col];
+        a4 += tc[col] * f2r[col];
+        a5 += tc[col] * f2i[col];
+        a6 += ts[col] * f3r[col];
+        a7 += ts[col] * f3i[col];
+      }
+      // rows[(u*8 + k)*h + r]: k = class*2 + (re, im)
+      Real* rs = row_sums + size_t(u) * 8 * h + r;
+      rs[0 * h] = a0, rs[1 * h] = a1, rs[2 * h] = a2, rs[3 * h] = a3;
+      rs[4 * h] = a4, rs[5 * h] = a5, rs[6 * h] = a6, rs[7 * h] = a7;
+    }
+  }
+
+  // Separable samples, column pass: S_c[u][v] = Σ_rows T_c[u][row] · (cos|sin)(v y_row).
+  for (int u = 0; u < kv.nux; ++u)
+    for (int v = 0; v < kv.nvy; ++v) {
+      const Real* __restrict yc = kv.ty_cos + size_t(v) * h;
+      const Real* __restrict ys = kv.ty_sin + size_t(v) * h;
+      const Real* __restrict t = row_sums + size_t(u) * 8 * h;
+      double b[8];
+      for (int k = 0; k < 8; ++k) {
+        const Real* __restrict ky = (k >= 4) ? ys : yc;  // ee, oe use cos(v y); eo, oo use sin(v y)
+        const Real* __restrict tk = t + size_t(k) * h;
+        Real sum = 0;
+#pragma omp simd reduction(+ : sum)
+        for (int r = 0; r < h; ++r) sum += ky[r] * tk[r];
+        b[k] = sum;
+      }
+      for (int c = 0; c < 4; ++c) {
+        double* sv = sep_d + 2 * ((c * kv.nux + u) * kv.nvy + v);
+        sv[0] = b[2 * c];
+        sv[1] = b[2 * c + 1];
+      }
+    }
+
+}
+
+}  // namespace sapps::SAPPS_READOUT_NS
