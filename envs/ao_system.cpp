@@ -104,22 +104,22 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
   spec.wavelength = sim.wavelength;
   spec.focal_length = f;
   spec.focal = focal_;
+  spec.focal_functions.reserve(modes_.size());
   for (const auto& m : modes_) spec.focal_functions.push_back(m.field);
   spec.sample_x = spec.sample_y = samples.coords();
   spec.polynomial_degree = modal_dm_ && modal_dm_->has_polynomial() ? modal_dm_->basis().polynomial_degree : 0;
   spec.polynomial_radius = 0.5 * D;
-  // Strehl: the on-axis focal field at the science wavelength is one more sample.
-  ReadoutSpec strehl = spec;
-  strehl.wavelength = sim.science_wavelength;
-  strehl.focal_functions.clear();
-  strehl.sample_x = strehl.sample_y = {0.0};
-  strehl.screen_scale = sim.wavelength / sim.science_wavelength;
-  if (float32()) {
-    readout_f_ = std::make_unique<PupilReadout<float>>(spec);
-    if (config_.reward.strehl_weight != 0) strehl_f_ = std::make_unique<PupilReadout<float>>(strehl);
-  } else {
-    readout_d_ = std::make_unique<PupilReadout<double>>(spec);
-    if (config_.reward.strehl_weight != 0) strehl_d_ = std::make_unique<PupilReadout<double>>(strehl);
+  const bool want_strehl = config_.reward.strehl_weight != 0;
+  if (float32()) readout_f_ = std::make_unique<PupilReadout<float>>(spec);
+  else readout_d_ = std::make_unique<PupilReadout<double>>(spec);
+  if (want_strehl) {
+    // Strehl: the on-axis focal field at the science wavelength, one sample with no fibre modes.
+    spec.wavelength = sim.science_wavelength;
+    spec.focal_functions.clear();
+    spec.sample_x = spec.sample_y = {0.0};
+    spec.screen_scale = sim.wavelength / sim.science_wavelength;
+    if (float32()) strehl_f_ = std::make_unique<PupilReadout<float>>(spec);
+    else strehl_d_ = std::make_unique<PupilReadout<double>>(spec);
   }
 
   // Unaberrated references: flat mirror, no atmosphere.

@@ -248,3 +248,42 @@ TEST(AoEnvMirrors, ZonalActuatorLagIsFirstOrder) {
 
 }  // namespace
 }  // namespace sapps
+
+namespace sapps {
+namespace {
+
+TEST(AoEnvRewards, StrehlAndSsimTermsWhenWeighted) {
+  auto system = make_system({"atmosphere.enabled=false", "reward.strehl_weight=1", "reward.ssim_weight=1"});
+  auto env = AoEnv::create(system, 0, 1);
+  std::vector<double> obs;
+  Info info;
+  env->reset(1, obs, info);
+  Transition flat, tilted;
+  env->step(std::vector<double>(9, 0.0), flat);  // zero action: piston only, a perfect beam
+  EXPECT_NEAR(flat.info.get("strehl"), 1.0, 1e-12);
+  EXPECT_NEAR(flat.info.get("ssim"), 1.0, 1e-12);
+  std::vector<double> a(9, 0.0);
+  a[3] = 1.0;  // astigmatism
+  env->step(a, tilted);
+  EXPECT_LT(tilted.info.get("strehl"), 0.9);
+  EXPECT_LT(tilted.info.get("ssim"), 0.99);
+  // reward = coupling/0.757 − 0.05·tilt + ssim + strehl
+  const double expected = tilted.info.get("coupling") / 0.757 - 0.05 * tilted.info.get("tilt_error") +
+                          tilted.info.get("ssim") + tilted.info.get("strehl");
+  EXPECT_NEAR(tilted.reward, expected, 1e-12);
+}
+
+TEST(AoEnvRewards, ThresholdReplacesLowRewards) {
+  auto env = AoEnv::create(make_system({"atmosphere.enabled=false", "reward.threshold_enabled=true", "reward.threshold=1.1"}), 0, 1);
+  std::vector<double> obs;
+  Info info;
+  env->reset(1, obs, info);
+  Transition good, bad;
+  env->step(std::vector<double>(9, 0.0), good);  // 1.1497 > 1.1
+  EXPECT_GT(good.reward, 1.1);
+  env->step(std::vector<double>(9, 1.0), bad);
+  EXPECT_EQ(bad.reward, -1.0);
+}
+
+}  // namespace
+}  // namespace sapps
