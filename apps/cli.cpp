@@ -20,6 +20,14 @@ void add_config_options(CLI::App* app, ConfigOptions& options) {
 
 AoConfig load_config(const ConfigOptions& options) { return load_ao_config(options.config, options.sets, config_dir()); }
 
+std::unique_ptr<AoEnv> make_reset_env(const AoConfig& config) {
+  auto env = AoEnv::create(std::make_shared<const AoSystem>(config), 0, uint64_t(config.sim.seed));
+  std::vector<double> obs;
+  Info info;
+  env->reset(uint64_t(config.sim.seed), obs, info);
+  return env;
+}
+
 void print_json(const nlohmann::json& j) { std::cout << j.dump() << std::endl; }
 
 }  // namespace sapps::cli

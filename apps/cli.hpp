@@ -2,10 +2,11 @@
 // Shared pieces of the `sapps` command line: config options, JSON output, exit codes.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "envs/ao_config.hpp"
+#include "envs/ao_env.hpp"
 
 namespace sapps::cli {
 
@@ -21,6 +22,9 @@ void add_config_options(CLI::App* app, ConfigOptions& options);
 // Loads the preset or file with the overrides applied (throws ConfigError).
 AoConfig load_config(const ConfigOptions& options);
 std::string config_dir();
+
+// A single env of `config` (its own system, seeded by sim.seed), already reset.
+std::unique_ptr<AoEnv> make_reset_env(const AoConfig& config);
 
 // Prints the command's one JSON object on the last line of stdout.
 void print_json(const nlohmann::json& j);

@@ -35,11 +35,7 @@ void run_probe(const ProbeOptions& o) {
   AoConfig c = load_config(o.config);
   c.atmosphere.velocity = 0;  // the screen frozen
   c.atmosphere.mode = "quasi_static";
-  auto system = std::make_shared<const AoSystem>(c);
-  auto env = AoEnv::create(system, 0, uint64_t(c.sim.seed));
-  std::vector<double> obs;
-  Info info;
-  env->reset(uint64_t(c.sim.seed), obs, info);
+  auto env = make_reset_env(c);
   Transition t;
   if (o.flat) {
     env->step_flat(t);

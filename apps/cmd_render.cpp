@@ -19,11 +19,7 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "output directory")->capture_default_str();
   cmd->callback([o] {
     const AoConfig c = load_config(o->config);
-    auto system = std::make_shared<const AoSystem>(c);
-    auto env = AoEnv::create(system, 0, uint64_t(c.sim.seed));
-    std::vector<double> obs;
-    Info info;
-    env->reset(uint64_t(c.sim.seed), obs, info);
+    auto env = make_reset_env(c);
     Transition t;
     env->step_flat(t);
     const auto paths = render_ao_env(*env, o->out);

@@ -263,4 +263,13 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
 
 }
 
+void readout_kernel_entry(const ReadoutKernelView<float>& v, const float* screen, const float* extra, const double* poly,
+                          const ReadoutScratch<float>& s) {
+  readout_kernel<float>(v, screen, extra, poly, s);
+}
+void readout_kernel_entry(const ReadoutKernelView<double>& v, const double* screen, const double* extra, const double* poly,
+                          const ReadoutScratch<double>& s) {
+  readout_kernel<double>(v, screen, extra, poly, s);
+}
+
 }  // namespace sapps::SAPPS_READOUT_NS

@@ -50,6 +50,19 @@ struct Thesis {
   }
 };
 
+// Power of the fibre's output field: the Gram form of the mode coefficients with the code's phases β·L.
+std::complex<double> fibre_power(const ReadoutResult& out, const std::vector<FiberMode>& modes, const std::vector<double>& gram) {
+  const size_t nm = modes.size();
+  std::complex<double> cp = 0;
+  for (size_t j = 0; j < nm; ++j)
+    for (size_t k = 0; k < nm; ++k) {
+      const auto dj = out.overlaps[j] * std::polar(1.0, modes[j].beta * 10.0);
+      const auto dk = out.overlaps[k] * std::polar(1.0, modes[k].beta * 10.0);
+      cp += std::conj(dj) * dk * gram[j * nm + k];
+    }
+  return cp;
+}
+
 TEST(ReferenceOptics, LpModeRootsMatchReference) {
   const auto v = load_json("vectors.json");
   Thesis t;
@@ -70,7 +83,6 @@ void check_vectors(double tol) {
   Thesis t;
   PupilReadout<Real> readout(t.spec());
   const auto gram = mode_gram_matrix(t.modes, t.focal.pixel_area());
-  const int nm = int(t.modes.size());
   const double w[9] = {1, 1, 2, 2, 2, 3, 3, 3, 3};
   for (const auto& c : v["vectors"]) {
     std::vector<double> act(10);
@@ -92,13 +104,7 @@ void check_vectors(double tol) {
       const double obs = std::norm(out.samples[i]) * 10.5e-6 * 10.5e-6;
       EXPECT_LT(rel(obs, c["obs_float64"][i]), tol) << i;
     }
-    std::complex<double> cp = 0;
-    for (int j = 0; j < nm; ++j)
-      for (int k = 0; k < nm; ++k) {
-        const auto dj = out.overlaps[j] * std::polar(1.0, t.modes[j].beta * 10.0);
-        const auto dk = out.overlaps[k] * std::polar(1.0, t.modes[k].beta * 10.0);
-        cp += std::conj(dj) * dk * gram[j * nm + k];
-      }
+    const std::complex<double> cp = fibre_power(out, t.modes, gram);
     EXPECT_LT(rel(cp.real(), c["coupling"]), tol);
   }
 }
@@ -109,7 +115,6 @@ void check_screens(double tol) {
   Thesis t;
   PupilReadout<Real> readout(t.spec());
   const auto gram = mode_gram_matrix(t.modes, t.focal.pixel_area());
-  const int nm = int(t.modes.size());
   const double w[9] = {1, 1, 2, 2, 2, 3, 3, 3, 3};
   double worst = 0;
   for (const auto& sc : v["screens"]) {
@@ -134,13 +139,7 @@ void check_screens(double tol) {
         worst = std::max(worst, rel(obs, c["obs_float64"][i]));
         EXPECT_LT(rel(obs, c["obs_float64"][i]), tol) << c["label"] << " sample " << i;
       }
-      std::complex<double> cp = 0;
-      for (int j = 0; j < nm; ++j)
-        for (int k = 0; k < nm; ++k) {
-          const auto dj = out.overlaps[j] * std::polar(1.0, t.modes[j].beta * 10.0);
-          const auto dk = out.overlaps[k] * std::polar(1.0, t.modes[k].beta * 10.0);
-          cp += std::conj(dj) * dk * gram[j * nm + k];
-        }
+      const std::complex<double> cp = fibre_power(out, t.modes, gram);
       worst = std::max(worst, rel(cp.real(), c["coupling"]));
       EXPECT_LT(rel(cp.real(), c["coupling"]), tol) << c["label"];
     }
