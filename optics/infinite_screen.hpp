@@ -50,11 +50,18 @@ class InfiniteScreenModel {
  public:
   using MatrixD = Eigen::MatrixXd;
   using MatrixF = Eigen::MatrixXf;
+  // Read-only views of the operators (column-major), held in one LargeBuffer.
+  template <class Real>
+  using View = Eigen::Map<const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>, Eigen::Aligned32>;
 
   // Builds the stencil (from stencil_seed) and A, B. Needs grid.n >= 4.
   // extra_pixel_p: parameter of the geometric law of the extra pixels' distance (0.5: the
   // reference; smaller values reach further back, see "Statistics" above).
   InfiniteScreenModel(const Grid& grid, double L0, uint64_t stencil_seed = 0, double extra_pixel_p = 0.5);
+  InfiniteScreenModel(const InfiniteScreenModel& o);
+  InfiniteScreenModel& operator=(const InfiniteScreenModel& o);
+  InfiniteScreenModel(InfiniteScreenModel&& o) noexcept;
+  InfiniteScreenModel& operator=(InfiniteScreenModel&& o) noexcept;
 
   const Grid& grid() const { return grid_; }
   int n() const { return grid_.n; }
@@ -63,12 +70,12 @@ class InfiniteScreenModel {
   const std::vector<int>& extra_column() const { return extra_column_; }
   // Operators for r0 = 1 m. A: n × 3n acting on [column n-1; column n-2; extra pixels];
   // B: n × n, lower triangular (upper part stored as zeros).
-  const MatrixD& A() const { return A_d_; }
-  const MatrixD& B() const { return B_d_; }
+  const View<double>& A() const { return A_d_; }
+  const View<double>& B() const { return B_d_; }
   template <class Real>
-  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& A_as() const;
+  const View<Real>& A_as() const;
   template <class Real>
-  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& B_as() const;
+  const View<Real>& B_as() const;
   // Smallest eigenvalue of C_xx - A C_zx before clamping at 0 (diagnostic of conditioning).
   double min_innovation_eigenvalue() const { return min_eig_; }
 
@@ -76,8 +83,12 @@ class InfiniteScreenModel {
   Grid grid_;
   double L0_;
   std::vector<int> extra_column_;
-  MatrixD A_d_, B_d_;
-  MatrixF A_f_, B_f_;
+  // Lays out A, B (double, then float) in storage_ (allocated first if `allocate` and it has not
+  // the size) and points the views at them.
+  void bind_views(bool allocate);
+  LargeBuffer storage_;
+  View<double> A_d_{nullptr, 0, 0}, B_d_{nullptr, 0, 0};
+  View<float> A_f_{nullptr, 0, 0}, B_f_{nullptr, 0, 0};
   double min_eig_ = 0;
 };
 

@@ -1,6 +1,9 @@
 #include "optics/static_screen.hpp"
 
 #include <fftw3.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include <algorithm>
 #include <bit>
@@ -19,6 +22,78 @@ namespace sapps {
 std::mutex& fftw_planner_mutex() {
   static std::mutex m;
   return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// LargeBuffer
+
+namespace {
+constexpr std::size_t kHugePage = std::size_t(2) << 20;
+constexpr std::size_t kHugeFrom = std::size_t(256) << 10;
+constexpr std::align_val_t kBufferAlign{64};
+}  // namespace
+
+LargeBuffer::LargeBuffer(std::size_t bytes) : bytes_(bytes) {
+  if (bytes == 0) return;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (bytes >= kHugeFrom) {
+    // Map one huge page more than needed, keep the 2 MiB-aligned part, unmap the rest.
+    const std::size_t len = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+    void* raw = mmap(nullptr, len + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw != MAP_FAILED) {
+      const uintptr_t r = reinterpret_cast<uintptr_t>(raw);
+      const uintptr_t a = (r + kHugePage - 1) & ~uintptr_t(kHugePage - 1);
+      if (a > r) munmap(raw, a - r);
+      if (r + kHugePage > a) munmap(reinterpret_cast<void*>(a + len), r + kHugePage - a);
+      (void)madvise(reinterpret_cast<void*>(a), len, MADV_HUGEPAGE);  // a hint: failure is harmless
+      data_ = reinterpret_cast<void*>(a);
+      mapped_ = len;
+      return;
+    }
+  }
+#endif
+  data_ = ::operator new(bytes, kBufferAlign);
+}
+
+void LargeBuffer::release() {
+  if (!data_) return;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (mapped_) {
+    munmap(data_, mapped_);
+    data_ = nullptr;
+    return;
+  }
+#endif
+  ::operator delete(data_, kBufferAlign);
+  data_ = nullptr;
+}
+
+LargeBuffer::~LargeBuffer() { release(); }
+
+LargeBuffer::LargeBuffer(LargeBuffer&& o) noexcept : data_(o.data_), bytes_(o.bytes_), mapped_(o.mapped_) {
+  o.data_ = nullptr;
+  o.bytes_ = o.mapped_ = 0;
+}
+
+LargeBuffer& LargeBuffer::operator=(LargeBuffer&& o) noexcept {
+  if (this != &o) {
+    release();
+    data_ = o.data_;
+    bytes_ = o.bytes_;
+    mapped_ = o.mapped_;
+    o.data_ = nullptr;
+    o.bytes_ = o.mapped_ = 0;
+  }
+  return *this;
+}
+
+LargeBuffer::LargeBuffer(const LargeBuffer& o) : LargeBuffer(o.bytes_) {
+  if (bytes_) std::memcpy(data_, o.data_, bytes_);
+}
+
+LargeBuffer& LargeBuffer::operator=(const LargeBuffer& o) {
+  if (this != &o) *this = LargeBuffer(o);
+  return *this;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -37,6 +37,37 @@ namespace sapps {
 // The one lock that every FFTW plan creation/destruction in sapps should hold.
 std::mutex& fftw_planner_mutex();
 
+// Uninitialised storage for large buffers that are written soon after allocation (the screens'
+// model matrices and construction scratch, an env's screen state). On this project's virtual
+// machines the first touch of each fresh 4 KiB page costs ~5 µs (the page tables are shadowed by
+// the host; madvise(MADV_POPULATE_WRITE) does not help), which made construction and env creation
+// slower than their arithmetic. From 256 KiB on, the buffer is a 2 MiB-aligned anonymous mapping
+// advised MADV_HUGEPAGE (Linux, THP in 'madvise' or 'always' mode), whose first touch costs
+// ~0.1 ms per 2 MiB; below that, or where huge pages are unavailable, aligned operator new.
+// Copying copies the contents.
+class LargeBuffer {
+ public:
+  LargeBuffer() = default;
+  explicit LargeBuffer(std::size_t bytes);
+  ~LargeBuffer();
+  LargeBuffer(LargeBuffer&& o) noexcept;
+  LargeBuffer& operator=(LargeBuffer&& o) noexcept;
+  LargeBuffer(const LargeBuffer& o);
+  LargeBuffer& operator=(const LargeBuffer& o);
+
+  std::size_t bytes() const { return bytes_; }
+  template <class T>
+  T* as() const {
+    return static_cast<T*>(data_);
+  }
+
+ private:
+  void release();
+  void* data_ = nullptr;
+  std::size_t bytes_ = 0;
+  std::size_t mapped_ = 0;  // length of the mapping, 0 when from operator new
+};
+
 // Fills out[0..count) with independent standard normals drawn from rng (Box-Muller on 53-bit
 // uniforms, vectorised: own log and sincos_turns). Deterministic; not the stream of Rng::normal().
 void fill_standard_normal(Rng& rng, double* out, std::size_t count);

@@ -1,7 +1,9 @@
 #include "optics/von_karman.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <string>
 
 #include "core/error.hpp"
@@ -25,26 +27,72 @@ double xnuk_at_zero() {
   return g0;
 }
 
+// The constants of the small-x series below, computed once: the denominators k! Γ(k ∓ ν + 1)
+// (the same products, in the same order, as a direct evaluation, so values are bit-identical to
+// calling tgamma per term) and the powers of 2. The model of the infinite screen evaluates the
+// covariance ~10⁴-10⁵ times; tgamma per term made that its largest cost.
+constexpr int kDeficitTerms = 16;
+struct DeficitSeries {
+  double pre;                        // π/(2 sin νπ)
+  double two_nu, two_minus_nu;       // 2^ν, 2^(-ν)
+  double den_minus[kDeficitTerms];   // k! Γ(k-ν+1), k >= 1 (index 0 unused)
+  double den_plus[kDeficitTerms];    // k! Γ(k+ν+1)
+  DeficitSeries() {
+    pre = M_PI / (2.0 * std::sin(kNu * M_PI));
+    two_nu = std::pow(2.0, kNu);
+    two_minus_nu = std::pow(2.0, -kNu);
+    double kfact = 1.0;
+    den_minus[0] = 0.0;
+    for (int k = 0; k < kDeficitTerms; ++k) {
+      if (k > 0) {
+        kfact *= k;
+        den_minus[k] = kfact * std::tgamma(k - kNu + 1.0);
+      }
+      den_plus[k] = kfact * std::tgamma(k + kNu + 1.0);
+    }
+  }
+};
+const DeficitSeries& deficit_series() {
+  static const DeficitSeries s;
+  return s;
+}
+
+// v, opaque to the optimiser: an expression that uses it cannot be contracted with the one that
+// produced it (a fused multiply-add would round differently).
+inline double rounded(double v) {
+#if defined(__GNUC__) && defined(__x86_64__)
+  asm("" : "+x"(v));
+  return v;
+#else
+  volatile double w = v;
+  return w;
+#endif
+}
+
+// 2^ν s₋ - x^{2ν} 2^{-ν} s₊ with the one fused multiply-add that the compiler formed in the
+// original expression (made explicit so that every caller rounds the same way).
+inline double combine(const DeficitSeries& c, double s_minus, double s_plus, double x) {
+  return std::fma(-c.two_nu, s_minus, std::pow(x, 2.0 * kNu) * c.two_minus_nu * s_plus);
+}
+
 // G(0) - x^ν K_ν(x) for ν = 5/6, without cancellation for small x. From
 // K_ν = π/(2 sin νπ) (I_{-ν} - I_ν):
 //   x^ν K_ν(x) = π/(2 sin νπ) [2^ν Σ_k (x/2)^{2k}/(k! Γ(k-ν+1)) - x^{2ν} 2^{-ν} Σ_k (x/2)^{2k}/(k! Γ(k+ν+1))],
 // whose k = 0 term of the first sum is G(0).
 double xnuk_deficit(double x) {
   if (x >= 1.0) return xnuk_at_zero() - std::pow(x, kNu) * std::cyl_bessel_k(kNu, x);
-  const double pre = M_PI / (2.0 * std::sin(kNu * M_PI));
+  const DeficitSeries& c = deficit_series();
   const double q = 0.25 * x * x;  // (x/2)^2
   double s_minus = 0, s_plus = 0;
   double qk = 1.0;  // (x/2)^{2k}
-  double kfact = 1.0;
-  for (int k = 0; k < 16; ++k) {
+  for (int k = 0; k < kDeficitTerms; ++k) {
     if (k > 0) {
       qk *= q;
-      kfact *= k;
-      s_minus += qk / (kfact * std::tgamma(k - kNu + 1.0));
+      s_minus += qk / c.den_minus[k];
     }
-    s_plus += qk / (kfact * std::tgamma(k + kNu + 1.0));
+    s_plus += qk / c.den_plus[k];
   }
-  return pre * (-std::pow(2.0, kNu) * s_minus + std::pow(x, 2.0 * kNu) * std::pow(2.0, -kNu) * s_plus);
+  return c.pre * combine(c, s_minus, s_plus, x);
 }
 
 // Power-series coefficients, in y = x²/4, of 1 - a² and 1 - a² - 4 b², where
@@ -147,8 +195,54 @@ double VonKarman::covariance(double r) const {
   const double pre = std::pow(L0 / r0, 5.0 / 3.0) * covariance_constant();
   const double x = 2.0 * M_PI * std::abs(r) / L0;
   if (x == 0.0) return pre * xnuk_at_zero();
-  if (x < 1.0) return pre * (xnuk_at_zero() - xnuk_deficit(x));
+  if (x < 1.0) {
+    double out;
+    covariances(&r, 1, &out);  // the series with the same roundings as the batch
+    return out;
+  }
   return pre * std::pow(x, kNu) * std::cyl_bessel_k(kNu, x);
+}
+
+void VonKarman::covariances(const double* r, std::size_t count, double* out) const {
+  // The same arithmetic as covariance(r), element by element, with the series loop interchanged
+  // (terms outer, points inner) so that the divisions vectorise. IEEE division and multiplication
+  // give the same result in a vector lane as in scalar code, so the values are identical.
+  const double pre = std::pow(L0 / r0, 5.0 / 3.0) * covariance_constant();
+  const DeficitSeries& c = deficit_series();
+  const double g0 = xnuk_at_zero();
+  constexpr std::size_t kChunk = 64;
+  double x[kChunk], q[kChunk], qk[kChunk], s_minus[kChunk], s_plus[kChunk];
+  for (std::size_t i0 = 0; i0 < count; i0 += kChunk) {
+    const std::size_t m = std::min(kChunk, count - i0);
+    for (std::size_t i = 0; i < m; ++i) {
+      x[i] = 2.0 * M_PI * std::abs(r[i0 + i]) / L0;
+      q[i] = 0.25 * x[i] * x[i];
+      qk[i] = 1.0;
+      s_minus[i] = 0.0;
+      s_plus[i] = 1.0 / c.den_plus[0];  // k = 0: qk = 1
+    }
+    for (int k = 1; k < kDeficitTerms; ++k) {
+      const double dm = c.den_minus[k], dp = c.den_plus[k];
+      for (std::size_t i = 0; i < m; ++i) {
+        qk[i] *= q[i];
+        s_minus[i] += qk[i] / dm;
+        s_plus[i] += qk[i] / dp;
+      }
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      const double xi = x[i];
+      if (xi == 0.0) {
+        out[i0 + i] = pre * g0;
+      } else if (xi < 1.0) {
+        // G(0) - deficit, rounded as two operations (as the original code, which called the
+        // deficit out of line): the barrier keeps the compiler from fusing them.
+        const double deficit = rounded(c.pre * combine(c, s_minus[i], s_plus[i], xi));
+        out[i0 + i] = pre * (g0 - deficit);
+      } else {
+        out[i0 + i] = pre * std::pow(xi, kNu) * std::cyl_bessel_k(kNu, xi);
+      }
+    }
+  }
 }
 
 double VonKarman::structure_function(double r) const {

@@ -10,6 +10,8 @@
 //   D(r)  = 2 (C(0) - C(r)), C(0) = its finite limit at x -> 0.
 // The rounded PSD constant 0.0229 makes ∫Φ d²f exceed C(0) by 0.02 % (the exact value is
 // 0.0228956); both are kept as the reference writes them.
+#include <cstddef>
+
 namespace sapps {
 
 // Fried parameter at `lambda` for a Fried parameter r0_ref given at lambda_ref (r0 ∝ λ^(6/5)).
@@ -37,6 +39,8 @@ struct VonKarman {
 
   double psd(double f) const;                    // Φ(f), rad² m²
   double covariance(double r) const;             // C(r), rad²
+  // out[i] = covariance(r[i]) for i < count, bit-identical, several times faster per value.
+  void covariances(const double* r, std::size_t count, double* out) const;
   double variance() const { return covariance(0.0); }
   double structure_function(double r) const;    // D(r), rad², accurate also for r << L0
   double psd_variance() const;                   // ∫Φ d²f in closed form (= 0.0229·6π/5·L0^(5/3)/r0^(5/3))

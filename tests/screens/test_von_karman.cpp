@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "core/error.hpp"
 #include "optics/von_karman.hpp"
@@ -68,6 +69,55 @@ TEST(VonKarman, StructureFunctionConsistentWithCovariance) {
   }
   // With L0 = 10 m the outer scale already lowers D at 1 cm by ~15 %.
   EXPECT_LT(vk.structure_function(0.01), 0.9 * kolmogorov_structure_constant() * std::pow(0.1, 5.0 / 3.0));
+}
+
+// C(r) as the original code evaluated it, with tgamma per series term: the roundings are spelled
+// out (the one fused multiply-add its compiler formed, the out-of-line deficit), so that the fast
+// implementation can be held to bit equality.
+double covariance_with_tgamma_per_term(double r0, double L0, double r) {
+  const double nu = 5.0 / 6.0;
+  const double c = std::tgamma(11.0 / 6.0) / (std::pow(2.0, 5.0 / 6.0) * std::pow(M_PI, 8.0 / 3.0)) *
+                   std::pow(24.0 / 5.0 * std::tgamma(6.0 / 5.0), 5.0 / 6.0);
+  const double pre = std::pow(L0 / r0, 5.0 / 3.0) * c;
+  const double g0 = std::pow(2.0, nu - 1.0) * std::tgamma(nu);
+  const double x = 2.0 * M_PI * std::abs(r) / L0;
+  if (x == 0.0) return pre * g0;
+  if (x >= 1.0) return pre * std::pow(x, nu) * std::cyl_bessel_k(nu, x);
+  const double q = 0.25 * x * x;
+  double s_minus = 0, s_plus = 0, qk = 1.0, kfact = 1.0;
+  for (int k = 0; k < 16; ++k) {
+    if (k > 0) {
+      qk *= q;
+      kfact *= k;
+      s_minus += qk / (kfact * std::tgamma(k - nu + 1.0));
+    }
+    s_plus += qk / (kfact * std::tgamma(k + nu + 1.0));
+  }
+  const double sum = std::fma(-std::pow(2.0, nu), s_minus, std::pow(x, 2.0 * nu) * std::pow(2.0, -nu) * s_plus);
+  volatile double deficit = M_PI / (2.0 * std::sin(nu * M_PI)) * sum;  // rounded on its own
+  return pre * (g0 - deficit);
+}
+
+TEST(VonKarman, CovarianceIsBitIdenticalToTheTgammaSeries) {
+  // The precomputed series constants and the batch evaluation change no bit: the infinite screen's
+  // model tables this function, and its ill-conditioned solve would amplify any change ~1e8 times.
+  for (const auto& [r0, L0] : {std::pair{1.0, 10.0}, std::pair{0.0631542, 25.0}, std::pair{0.3, 3.0}}) {
+    const VonKarman vk(r0, L0);
+    std::vector<double> r;
+    for (int dx = 0; dx <= 60; ++dx)
+      for (int dy = 0; dy < 60; ++dy) r.push_back(0.5 / 240 * 4 * std::sqrt(double(dx * dx + dy * dy)));
+    for (int i = 0; i < 400; ++i) r.push_back(1e-6 * std::pow(1.05, i) * (i % 2 ? 1 : -1));  // up to ~300 m
+    std::vector<double> batch(r.size());
+    vk.covariances(r.data(), r.size(), batch.data());
+    int mismatches = 0, batch_mismatches = 0;
+    for (size_t i = 0; i < r.size(); ++i) {
+      const double ref = covariance_with_tgamma_per_term(r0, L0, r[i]);
+      mismatches += vk.covariance(r[i]) != ref;
+      batch_mismatches += batch[i] != ref;
+    }
+    EXPECT_EQ(mismatches, 0) << "r0 = " << r0 << ", L0 = " << L0;
+    EXPECT_EQ(batch_mismatches, 0) << "r0 = " << r0 << ", L0 = " << L0;
+  }
 }
 
 TEST(VonKarman, ZernikeFilterNormalisation) {
