@@ -25,7 +25,9 @@ OracleController::OracleController(const AoSystem& system) : system_(system) {
       for (int i = 0; i < np; ++i) m(i, j) = inf(pixels_[i], j);
   }
   const double k = 2 * 2 * M_PI / system_.config().sim.wavelength;
-  const Eigen::MatrixXd pinv = m.completeOrthogonalDecomposition().pseudoInverse();
+  // Least squares by the normal equations: the modes are few (MᵀM is small) and well conditioned.
+  const Eigen::MatrixXd gram = m.transpose() * m;
+  const Eigen::MatrixXd pinv = gram.ldlt().solve(m.transpose());
   projector_.resize(size_t(nm) * np);
   for (int j = 0; j < nm; ++j)
     for (int i = 0; i < np; ++i) projector_[size_t(j) * np + i] = -pinv(j, i) / k;
