@@ -67,30 +67,42 @@ void BM_ShackHartmannStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ShackHartmannStep)->Unit(benchmark::kMicrosecond);
 
-// A new system + env, as a user's first env (no Shack-Hartmann).
-void BM_ConstructEnv(benchmark::State& state) {
+// A user's first env, ready to step: a new system, the env, and its first (seeded) reset, which
+// draws the first screen and builds the shared extrusion model. No Shack-Hartmann.
+void BM_ConstructEnvAndReset(benchmark::State& state) {
   const AoConfig c = config("thesis", {"sim.precision=float32"});
   for (auto _ : state) {
     auto system = std::make_shared<const AoSystem>(c);
     auto env = AoEnv::create(system, 0, 1);
-    benchmark::DoNotOptimize(env.get());
+    std::vector<double> obs;
+    Info info;
+    env->reset(1, obs, info);
+    benchmark::DoNotOptimize(obs.data());
   }
 }
-BENCHMARK(BM_ConstructEnv)->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_ConstructEnvAndReset)->Unit(benchmark::kMillisecond)->Iterations(5);
 
-// Each extra env of a vector env over one shared system: time and heap bytes.
+// Each extra env of a vector env over one shared system: construction alone (range 0) or
+// construction and its first seeded reset (range 1, which allocates and draws its screen); time
+// and heap bytes per env.
 void BM_ExtraEnvOfVectorEnv(benchmark::State& state) {
   const AoConfig c = config("thesis", {"sim.precision=float32"});
   auto system = std::make_shared<const AoSystem>(c);
   std::vector<std::unique_ptr<AoEnv>> envs;
   envs.push_back(AoEnv::create(system, 0, 1));
+  std::vector<double> obs;
+  Info info;
+  envs.back()->reset(1, obs, info);
   const size_t before = mallinfo2().uordblks + mallinfo2().hblkhd;
   int index = 1;
-  for (auto _ : state) envs.push_back(AoEnv::create(system, index++, 1));
+  for (auto _ : state) {
+    envs.push_back(AoEnv::create(system, index++, 1));
+    if (state.range(0)) envs.back()->reset(1, obs, info);
+  }
   const size_t after = mallinfo2().uordblks + mallinfo2().hblkhd;
   state.counters["MB_per_env"] = double(after - before) / double(index - 1) / 1e6;
 }
-BENCHMARK(BM_ExtraEnvOfVectorEnv)->Unit(benchmark::kMicrosecond)->Iterations(50);
+BENCHMARK(BM_ExtraEnvOfVectorEnv)->ArgName("with_reset")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Iterations(50);
 
 }  // namespace
 }  // namespace sapps

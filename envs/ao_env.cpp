@@ -95,14 +95,8 @@ class AoEnvImpl final : public AoEnv {
     if (a.enabled) {
       r0_ = r0_at(a.r0, a.r0_wavelength, system_->config().sim.wavelength);
       dynamic_ = a.mode == "dynamic";
-      if (dynamic_) {
-        const std::string& si = a.shift_interpolation;
-        const ShiftInterpolation interp = si == "spline5" ? ShiftInterpolation::spline5
-                                          : si == "cubic" ? ShiftInterpolation::cubic
-                                                          : ShiftInterpolation::linear;
-        screen_ = std::make_unique<InfiniteScreen<Real>>(system_->infinite_screens(), system_->static_screens(), r0_, interp);
-      }
-      draw_screen();
+      // The screen (about 1 MB of state) is allocated and drawn when first needed (reset or step):
+      // building many envs stays cheap, and a seeded reset does not draw twice.
     }
     if (system_->zonal_dm()) zonal_ = std::make_unique<ZonalDmState>(*system_->zonal_dm());
   }
@@ -114,7 +108,7 @@ class AoEnvImpl final : public AoEnv {
       noise_rng_ = Rng(*seed, 2 * uint64_t(index_) + 1);
       time_ = 0;
       if (c.atmosphere.enabled) draw_screen();
-    } else if (c.atmosphere.enabled && c.atmosphere.mode == "semi_dynamic") {
+    } else if (c.atmosphere.enabled && (c.atmosphere.mode == "semi_dynamic" || !has_screen_)) {
       draw_screen();  // a new screen each episode (the reference repeats one: spec §12 item 10)
     }
     if (c.episode.flat_mirror_at_reset) {
@@ -153,12 +147,14 @@ class AoEnvImpl final : public AoEnv {
   }
 
   void advance_time() override {
+    ensure_screen();
     const auto& a = system_->config().atmosphere;
     time_ += a.time_step;
     if (screen_ && dynamic_) screen_->advance(a.velocity * a.time_step, screen_rng_);
   }
 
   void measure_now(const std::vector<double>* actuators, Transition& out, bool count_step) override {
+    ensure_screen();
     if (actuators && actuators != &actuators_) set_mirror(*actuators);
     if (!actuators) std::fill(actuators_.begin(), actuators_.end(), 0.0);
     measure_mirror(actuators == nullptr, out);
@@ -166,17 +162,20 @@ class AoEnvImpl final : public AoEnv {
   }
 
   void screen_phase(std::vector<double>& out) const override {
+    ensure_screen();
     const int n = system_->pupil().size();
     out.assign(n, 0.0);
     const Real* p = phase();
     if (p) std::copy(p, p + n, out.begin());
   }
 
-  void set_screen(const std::vector<double>& phase) override {
+  void set_screen(const std::vector<double>& phase) override { load_screen(phase); }
+
+  void load_screen(const std::vector<double>& phase) const {
     if (int(phase.size()) != system_->pupil().size())
       throw InputError("screen has " + std::to_string(phase.size()) + " values, expected " +
                        std::to_string(system_->pupil().size()));
-    if (dynamic_) screen_->set_screen(phase.data());
+    if (dynamic_) infinite().set_screen(phase.data());
     else static_.assign(phase.begin(), phase.end());
     has_screen_ = true;
   }
@@ -184,19 +183,35 @@ class AoEnvImpl final : public AoEnv {
   void new_screen() override { draw_screen(); }
 
  private:
+  void ensure_screen() const {
+    if (!has_screen_ && system_->config().atmosphere.enabled) draw_screen();
+  }
+
   const Real* phase() const {
     if (!has_screen_) return nullptr;
     return dynamic_ ? screen_->phase() : static_.data();
   }
 
-  void draw_screen() {
+  // The frozen-flow screen of dynamic mode, created on first use.
+  InfiniteScreen<Real>& infinite() const {
+    if (!screen_) {
+      const std::string& si = system_->config().atmosphere.shift_interpolation;
+      const ShiftInterpolation interp = si == "spline5" ? ShiftInterpolation::spline5
+                                        : si == "cubic" ? ShiftInterpolation::cubic
+                                                        : ShiftInterpolation::linear;
+      screen_ = std::make_unique<InfiniteScreen<Real>>(system_->infinite_screens(), system_->static_screens(), r0_, interp);
+    }
+    return *screen_;
+  }
+
+  void draw_screen() const {
     const auto* file = system_->screen_file_phase();
     if (file) {
-      set_screen(*file);
+      load_screen(*file);
       return;
     }
     if (dynamic_) {
-      screen_->reset(screen_rng_);
+      infinite().reset(screen_rng_);
     } else {
       static_.resize(system_->pupil().size());
       system_->static_screens().generate(screen_rng_, r0_, static_.data());
@@ -220,9 +235,11 @@ class AoEnvImpl final : public AoEnv {
   }
 
   double r0_ = 0;
-  bool dynamic_ = false, has_screen_ = false;
-  std::unique_ptr<InfiniteScreen<Real>> screen_;
-  std::vector<Real> static_;
+  bool dynamic_ = false;
+  // The screen is state drawn lazily from screen_rng_ (see the constructor).
+  mutable bool has_screen_ = false;
+  mutable std::unique_ptr<InfiniteScreen<Real>> screen_;
+  mutable std::vector<Real> static_;
   std::unique_ptr<ZonalDmState> zonal_;
 };
 

@@ -53,7 +53,8 @@ class AoEnv : public Env {
   std::shared_ptr<const AoSystem> system_;
   int index_;
   Box obs_space_, action_space_;
-  Rng screen_rng_, noise_rng_;
+  mutable Rng screen_rng_;  // mutable: the first screen is drawn on first use
+  Rng noise_rng_;
   std::vector<double> actuators_;
   AoMeasurement last_;
   double time_ = 0;
