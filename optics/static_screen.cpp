@@ -227,43 +227,101 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
       low_.push_back({kx, ky, std::sqrt(mult * unit.psd(df2 * std::sqrt(double(k2))) * df2 * df2)});
     }
 
-  // E = [cos(2π f_q x_j) | sin(2π f_q x_j)], f_q = q·df₂.
-  basis_d_.resize(n, 2 * nq_);
-  for (int j = 0; j < n; ++j)
-    for (int q = 0; q < nq_; ++q) {
-      const double arg = 2.0 * M_PI * q * df2 * grid.coord(j);
-      basis_d_(j, q) = std::cos(arg);
-      basis_d_(j, nq_ + q) = std::sin(arg);
+  // Grid 1 as a Hermitian half spectrum (columns px <= n/2): the weights of the real and the
+  // imaginary normal of each entry. Entry (py, px) stands for the pair {k, -k}; in the columns
+  // that are their own mirror (px = 0, and px = n/2 for even n) the pair is (py, px) with
+  // (n-py, px): the entry with py < n-py is drawn, its mirror set to the conjugate, and an entry
+  // that is its own mirror is real.
+  half_ = n / 2 + 1;
+  half_weights_.assign(2 * size_t(n) * half_, 0.0);
+  for (int py = 0; py < n; ++py)
+    for (int px = 0; px < half_; ++px) {
+      const double a = high_[size_t(py) * n + px];
+      const size_t i = size_t(py) * half_ + px;
+      const bool column_self = (n - px) % n == px;
+      const int my = (n - py) % n;
+      if (!column_self || py < my) {
+        half_weights_[2 * i] = half_weights_[2 * i + 1] = a * M_SQRT1_2;
+      } else if (py == my) {
+        half_weights_[2 * i] = a;
+      } else {
+        mirrored_.push_back(int(i));
+        mirrored_.push_back(int(size_t(my) * half_ + px));
+      }
     }
-  basis_f_ = basis_d_.cast<float>();
 
-  // In-place complex backward FFTs, planned once (FFTW_ESTIMATE: 6 ms; FFTW_MEASURE: ~600 ms at
-  // 240², for a double FFT of 150 instead of 300 µs) on scratch arrays of the alignment that every
-  // execution will use (AlignedVector: 64 bytes).
+  // Grid 2: E = [cos(2π f_q x_j) | sin(2π f_q x_j)], f_q = q·df₂, factorised as X·Y by a
+  // column-pivoted QR, E Π = Q R, truncated at the first r with |R_rr| <= 2^-48 |R_00| (16 ulps:
+  // above the QR's own rounding floor of ~2-3 ulps, below which R is noise). Column
+  // pivoting makes every entry of the discarded rows at most |R_rr| in size, so the discarded
+  // part is at the rounding level of E's entries (|E| <= 1); rank_residual_ records it.
+  {
+    Eigen::MatrixXd E(n, 2 * nq_);
+    for (int j = 0; j < n; ++j)
+      for (int q = 0; q < nq_; ++q) {
+        const double arg = 2.0 * M_PI * q * df2 * grid.coord(j);
+        E(j, q) = std::cos(arg);
+        E(j, nq_ + q) = std::sin(arg);
+      }
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(E);
+    const Eigen::MatrixXd R = qr.matrixR().triangularView<Eigen::Upper>();
+    const int kmax = int(R.rows());
+    rank_ = kmax;
+    for (int r = 1; r < kmax; ++r)
+      if (std::abs(R(r, r)) <= 0x1p-48 * std::abs(R(0, 0))) {
+        rank_ = r;
+        break;
+      }
+    x_d_ = qr.householderQ() * Eigen::MatrixXd::Identity(n, rank_);
+    y_d_ = R.topRows(rank_) * qr.colsPermutation().transpose();
+    rank_residual_ = (E - x_d_ * y_d_).cwiseAbs().maxCoeff();
+    x_f_ = x_d_.cast<float>();
+    y_f_ = y_d_.cast<float>();
+  }
+
+  // Backward FFTs, planned once with FFTW_ESTIMATE (deterministic) on scratch of the alignment
+  // that every execution uses (64 bytes; LargeBuffer or AlignedVector): in-place complex n×n for
+  // pairs, out-of-place complex-to-real for single screens.
   std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-  AlignedVector<double> scratch_d(2 * size_t(n) * n);
-  AlignedVector<float> scratch_f(2 * size_t(n) * n);
-  auto* cd = reinterpret_cast<fftw_complex*>(scratch_d.data());
-  auto* cf = reinterpret_cast<fftwf_complex*>(scratch_f.data());
+  const size_t nn = size_t(n) * n, nh_c = size_t(n) * half_;
+  LargeBuffer scratch(sizeof(double) * (2 * nn + 2 * nh_c + nn));
+  double* c = scratch.as<double>();
   const unsigned flags = measure_fft_plans ? FFTW_MEASURE : FFTW_ESTIMATE;
-  plan_d_ = fftw_plan_dft_2d(n, n, cd, cd, FFTW_BACKWARD, flags);
-  plan_f_ = fftwf_plan_dft_2d(n, n, cf, cf, FFTW_BACKWARD, flags);
-  if (!plan_d_ || !plan_f_) throw Error("StaticScreenGenerator: FFTW planning failed for n = " + std::to_string(n));
+  plan_d_ = fftw_plan_dft_2d(n, n, reinterpret_cast<fftw_complex*>(c), reinterpret_cast<fftw_complex*>(c),
+                             FFTW_BACKWARD, flags);
+  plan_f_ = fftwf_plan_dft_2d(n, n, reinterpret_cast<fftwf_complex*>(c), reinterpret_cast<fftwf_complex*>(c),
+                              FFTW_BACKWARD, flags);
+  plan_c2r_d_ = fftw_plan_dft_c2r_2d(n, n, reinterpret_cast<fftw_complex*>(c), c + 2 * nh_c,
+                                     flags | FFTW_DESTROY_INPUT);
+  plan_c2r_f_ = fftwf_plan_dft_c2r_2d(n, n, reinterpret_cast<fftwf_complex*>(c),
+                                      reinterpret_cast<float*>(c) + 2 * nh_c, flags | FFTW_DESTROY_INPUT);
+  if (!plan_d_ || !plan_f_ || !plan_c2r_d_ || !plan_c2r_f_)
+    throw Error("StaticScreenGenerator: FFTW planning failed for n = " + std::to_string(n));
 }
 
 StaticScreenGenerator::~StaticScreenGenerator() {
   std::lock_guard<std::mutex> lock(fftw_planner_mutex());
   if (plan_d_) fftw_destroy_plan(static_cast<fftw_plan>(plan_d_));
   if (plan_f_) fftwf_destroy_plan(static_cast<fftwf_plan>(plan_f_));
+  if (plan_c2r_d_) fftw_destroy_plan(static_cast<fftw_plan>(plan_c2r_d_));
+  if (plan_c2r_f_) fftwf_destroy_plan(static_cast<fftwf_plan>(plan_c2r_f_));
 }
 
 template <>
-const Eigen::MatrixXd& StaticScreenGenerator::basis<double>() const {
-  return basis_d_;
+const Eigen::MatrixXd& StaticScreenGenerator::low_x<double>() const {
+  return x_d_;
 }
 template <>
-const Eigen::MatrixXf& StaticScreenGenerator::basis<float>() const {
-  return basis_f_;
+const Eigen::MatrixXf& StaticScreenGenerator::low_x<float>() const {
+  return x_f_;
+}
+template <>
+const Eigen::MatrixXd& StaticScreenGenerator::low_y<double>() const {
+  return y_d_;
+}
+template <>
+const Eigen::MatrixXf& StaticScreenGenerator::low_y<float>() const {
+  return y_f_;
 }
 
 namespace {
@@ -276,16 +334,38 @@ void execute_fft(void* plan, float* data) {
   fftwf_execute_dft(static_cast<fftwf_plan>(plan), c, c);
 }
 
+void execute_c2r(void* plan, double* in, double* out) {
+  fftw_execute_dft_c2r(static_cast<fftw_plan>(plan), reinterpret_cast<fftw_complex*>(in), out);
+}
+void execute_c2r(void* plan, float* in, float* out) {
+  fftwf_execute_dft_c2r(static_cast<fftwf_plan>(plan), reinterpret_cast<fftwf_complex*>(in), out);
+}
+
 // Per-thread scratch that only grows: generate() is const and may run on many threads at once,
 // and fresh large allocations per call would be returned to the OS and page-faulted back in.
-template <class Real>
-struct Scratch {
-  AlignedVector<Real> spectrum, normals;
-  Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic> M, T;
+// One LargeBuffer per thread and precision, carved into 64-byte aligned arrays per call.
+class Scratch {
+ public:
+  // Makes room for `total` bytes (the sum of the rounded-up takes that follow) and restarts.
+  void reserve(std::size_t total) {
+    if (buffer_.bytes() < total) buffer_ = LargeBuffer(total);
+    used_ = 0;
+  }
+  template <class Real>
+  Real* take(std::size_t count) {
+    Real* p = reinterpret_cast<Real*>(buffer_.as<char>() + used_);
+    used_ += rounded(count * sizeof(Real));
+    return p;
+  }
+  static std::size_t rounded(std::size_t bytes) { return (bytes + 63) / 64 * 64; }
+
+ private:
+  LargeBuffer buffer_;
+  std::size_t used_ = 0;
 };
 template <class Real>
-Scratch<Real>& scratch() {
-  thread_local Scratch<Real> s;
+Scratch& scratch() {
+  thread_local Scratch s;
   return s;
 }
 
@@ -316,47 +396,77 @@ void StaticScreenGenerator::generate_impl(Rng& rng, double r0, Real* out_a, Real
   if (!out_a) throw InputError("StaticScreenGenerator::generate: null output");
   const double scale = std::pow(r0, -5.0 / 6.0);
   const int n = n_;
-  const size_t nn = size_t(n) * n;
-  Scratch<Real>& sc = scratch<Real>();
+  const size_t nn = size_t(n) * n, nh = size_t(n) * half_;
+  constexpr bool kDouble = std::is_same_v<Real, double>;
 
-  // Grid 1: complex white noise weighted by a_k, one inverse FFT; Re -> a, Im -> b.
-  AlignedVector<Real>& spec = sc.spectrum;
-  spec.resize(2 * nn);
-  fill_standard_normal(rng, spec.data(), 2 * nn);
-  for (size_t p = 0; p < nn; ++p) {
-    const Real w = Real(high_[p] * scale);
-    spec[2 * p] *= w;
-    spec[2 * p + 1] *= w;
-  }
-  execute_fft(std::is_same_v<Real, double> ? plan_d_ : plan_f_, spec.data());
-  for (size_t p = 0; p < nn; ++p) out_a[p] = spec[2 * p];
-  if (out_b)
-    for (size_t p = 0; p < nn; ++p) out_b[p] = spec[2 * p + 1];
-
-  // Grid 2: S += E · M · Eᵀ per screen.
-  using RowMap = Eigen::Map<Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
-  const int m2 = 2 * nq_;
-  const auto& E = basis<Real>();
-  AlignedVector<Real>& z = sc.normals;
-  z.resize(4 * low_.size());
-  for (Real* out : {out_a, out_b}) {
-    if (!out) continue;
-    fill_standard_normal(rng, z.data(), z.size());
-    auto& M = sc.M;
-    M.setZero(m2, m2);
-    for (size_t i = 0; i < low_.size(); ++i) {
-      const LowMode& m = low_[i];
-      const Real w = Real(m.weight * scale);
-      M(m.ky, m.kx) = w * z[4 * i];                  // cos y · cos x
-      M(m.ky, nq_ + m.kx) = w * z[4 * i + 1];        // cos y · sin x
-      M(nq_ + m.ky, m.kx) = w * z[4 * i + 2];        // sin y · cos x
-      M(nq_ + m.ky, nq_ + m.kx) = w * z[4 * i + 3];  // sin y · sin x
+  if (!out_b) {
+    // One screen: Hermitian half spectrum, complex-to-real FFT.
+    Scratch& sc = scratch<Real>();
+    sc.reserve(Scratch::rounded(2 * nh * sizeof(Real)) + Scratch::rounded(nn * sizeof(Real)));
+    Real* spec = sc.take<Real>(2 * nh);
+    Real* real = sc.take<Real>(nn);
+    fill_standard_normal(rng, spec, 2 * nh);
+    for (size_t i = 0; i < 2 * nh; ++i) spec[i] *= Real(half_weights_[i] * scale);
+    for (size_t k = 0; k < mirrored_.size(); k += 2) {
+      const size_t dst = 2 * size_t(mirrored_[k]), src = 2 * size_t(mirrored_[k + 1]);
+      spec[dst] = spec[src];
+      spec[dst + 1] = -spec[src + 1];
     }
-    sc.T.resize(m2, n);
-    gemm_paneled(sc.T, M, E.transpose(), false);
-    RowMap S(out, n, n);
-    gemm_paneled(S, E, sc.T, true);
+    execute_c2r(kDouble ? plan_c2r_d_ : plan_c2r_f_, spec, real);
+    std::memcpy(out_a, real, nn * sizeof(Real));
+  } else {
+    // Two screens: complex white noise weighted by a_k, one inverse FFT; Re -> a, Im -> b.
+    Scratch& sc = scratch<Real>();
+    sc.reserve(Scratch::rounded(2 * nn * sizeof(Real)));
+    Real* spec = sc.take<Real>(2 * nn);
+    fill_standard_normal(rng, spec, 2 * nn);
+    for (size_t p = 0; p < nn; ++p) {
+      const Real w = Real(high_[p] * scale);
+      spec[2 * p] *= w;
+      spec[2 * p + 1] *= w;
+    }
+    execute_fft(kDouble ? plan_d_ : plan_f_, spec);
+    for (size_t p = 0; p < nn; ++p) out_a[p] = spec[2 * p];
+    for (size_t p = 0; p < nn; ++p) out_b[p] = spec[2 * p + 1];
   }
+  add_low_frequencies(rng, scale, out_a);
+  if (out_b) add_low_frequencies(rng, scale, out_b);
+}
+
+template <class Real>
+void StaticScreenGenerator::add_low_frequencies(Rng& rng, double scale, Real* out) const {
+  // S += E·M·Eᵀ = X·(Y·M·Yᵀ)·Xᵀ.
+  using Mat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>;
+  using MatMap = Eigen::Map<Mat, Eigen::Aligned64>;
+  using RowMap = Eigen::Map<Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+  const int n = n_, m2 = 2 * nq_, r = rank_;
+  const size_t nz = 4 * low_.size();
+  Scratch& sc = scratch<Real>();
+  sc.reserve(Scratch::rounded(nz * sizeof(Real)) + Scratch::rounded(size_t(m2) * m2 * sizeof(Real)) +
+             Scratch::rounded(size_t(r) * m2 * sizeof(Real)) + Scratch::rounded(size_t(r) * r * sizeof(Real)) +
+             Scratch::rounded(size_t(n) * r * sizeof(Real)));
+  Real* z = sc.take<Real>(nz);
+  MatMap M(sc.take<Real>(size_t(m2) * m2), m2, m2);
+  MatMap T1(sc.take<Real>(size_t(r) * m2), r, m2);
+  MatMap P(sc.take<Real>(size_t(r) * r), r, r);
+  MatMap T2(sc.take<Real>(size_t(n) * r), n, r);
+  fill_standard_normal(rng, z, nz);
+  M.setZero();
+  for (size_t i = 0; i < low_.size(); ++i) {
+    const LowMode& m = low_[i];
+    const Real w = Real(m.weight * scale);
+    M(m.ky, m.kx) = w * z[4 * i];                  // cos y · cos x
+    M(m.ky, nq_ + m.kx) = w * z[4 * i + 1];        // cos y · sin x
+    M(nq_ + m.ky, m.kx) = w * z[4 * i + 2];        // sin y · cos x
+    M(nq_ + m.ky, nq_ + m.kx) = w * z[4 * i + 3];  // sin y · sin x
+  }
+  const auto& X = low_x<Real>();
+  const auto& Y = low_y<Real>();
+  gemm_paneled(T1, Y, M, false);
+  gemm_paneled(P, T1, Y.transpose(), false);
+  gemm_paneled(T2, X, P, false);
+  RowMap S(out, n, n);
+  gemm_paneled(S, T2, X.transpose(), true);
 }
 
 void StaticScreenGenerator::generate(Rng& rng, double r0, double* out) const { generate_impl<double>(rng, r0, out, nullptr); }

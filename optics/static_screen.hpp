@@ -8,13 +8,22 @@
 // reference's screens in distribution (not in random stream).
 //
 // How it is evaluated (all exact in distribution):
-// - grid 1 by one complex inverse FFT (FFTW). Re and Im of that FFT are two independent screens
-//   (the weights are symmetric under f -> -f), which generate_pair() uses.
+// - grid 1, one screen (generate): one complex-to-real inverse FFT of a Hermitian spectrum
+//   H_k = a_k (g + i g')/√2 per pair {k, -k} (H_k = a_k g where k = -k), g, g' ~ N(0, 1): the
+//   pair's term 2 Re(H_k e^{ik·x}) has covariance a_k²·2cos(k·r), as the reference's
+//   Re(a_k ξ_k e^{ik·x}) + Re(a_-k ξ_-k e^{-ik·x}). Half the normals and half the FFT of taking
+//   Re of a complex FFT.
+// - grid 1, two screens (generate_pair): one complex inverse FFT; Re and Im are two independent
+//   screens (the weights are symmetric under f -> -f).
 // - grid 2 by a real separable "matrix Fourier transform" over one quadrant of frequencies:
 //   Σ_{all k} a² cos(2π f·r) = Σ_{kx,ky >= 0} m_k a² cos(2π fx rx) cos(2π fy ry) (m_k = number of
 //   sign images), so S2 = E · M · Eᵀ with E = [cos(2π f_q x_j) | sin(2π f_q x_j)] (n × 2·nq) and
 //   M holding 4 independent normals per quadrant frequency, weighted by sqrt(m_k) a_k.
-//   This costs 2 real GEMMs of n·(2nq)² + n²·2nq, a quarter of the direct complex MFT.
+//   The grid-2 frequencies span only ~n/(2·oversampling) cycles over the grid, so E has a low
+//   numerical rank (40 of 240 at 240², oversampling 16): E = X·Y to double rounding
+//   (max |E - XY| ~ 1e-15 against |E| <= 1; column-pivoted QR at construction, X = Q_r,
+//   Y = R_r Πᵀ), and
+//   S2 = X·(Y·M·Yᵀ)·Xᵀ costs 2·r·n·(2nq) + 2·r²·n instead of n·(2nq)² + n²·2nq multiply-adds.
 //
 // Units: radians at the wavelength that r0 refers to. The weights are stored for r0 = 1 m and
 // scaled by r0^(-5/6) per call, so one generator serves every r0.
@@ -93,6 +102,9 @@ class StaticScreenGenerator {
   const Grid& grid() const { return grid_; }
   double L0() const { return L0_; }
   int oversampling() const { return oversampling_; }
+  // Rank r of the grid-2 factorisation E = X·Y, and its residual max |E - XY| (|E| <= 1).
+  int low_rank() const { return rank_; }
+  double low_rank_residual() const { return rank_residual_; }
 
   // Visits every frequency component of the generated screens with its power a_k² (rad²) at this
   // r0: f(fx, fy, power) in cycles/m. The screens' covariance is Σ power·cos(2π f·r). Lets tests
@@ -110,8 +122,13 @@ class StaticScreenGenerator {
   };
   template <class Real>
   void generate_impl(Rng& rng, double r0, Real* out_a, Real* out_b) const;
+  // Adds the grid-2 part of one screen (r0^(-5/6) = scale) to out.
   template <class Real>
-  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& basis() const;
+  void add_low_frequencies(Rng& rng, double scale, Real* out) const;
+  template <class Real>
+  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& low_x() const;
+  template <class Real>
+  const Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>& low_y() const;
 
   Grid grid_;
   double L0_;
@@ -119,12 +136,19 @@ class StaticScreenGenerator {
   int n_;
   int nq_;                           // quadrant frequency indices 0..nq_-1 of grid 2
   double df_;                        // grid 1 spacing, cycles/m
+  int half_;                         // n/2 + 1: columns of the Hermitian half spectrum
   AlignedVector<double> high_;       // grid 1 amplitudes a_k (r0 = 1), FFTW order [py*n + px]
+  AlignedVector<double> half_weights_;  // per half-spectrum entry (n × half_): re, im weights (r0 = 1)
+  std::vector<int> mirrored_;        // half-spectrum entries set to the conjugate of mirrored_[i+1]
   std::vector<LowMode> low_;         // grid 2 quadrant modes with nonzero weight
-  Eigen::MatrixXd basis_d_;          // E, n × 2nq
-  Eigen::MatrixXf basis_f_;
-  void* plan_d_ = nullptr;           // fftw_plan, in-place backward n×n
+  int rank_ = 0;
+  double rank_residual_ = 0;
+  Eigen::MatrixXd x_d_, y_d_;        // E = X·Y: n × r and r × 2nq
+  Eigen::MatrixXf x_f_, y_f_;
+  void* plan_d_ = nullptr;           // fftw_plan, in-place complex backward n×n (pairs)
   void* plan_f_ = nullptr;           // fftwf_plan
+  void* plan_c2r_d_ = nullptr;       // fftw_plan, out-of-place complex-to-real n×n (one screen)
+  void* plan_c2r_f_ = nullptr;       // fftwf_plan
 };
 
 template <class F>

@@ -115,7 +115,9 @@ void expect_matches_fixture(const char* what, const Moments& m, const nlohmann::
 // ---------------------------------------------------------------------------------------------
 // (a) static screens on the 240² pupil
 
-void check_static(double r0, int pairs, uint64_t seed, const char* fixture_key) {
+// pairs: 2·pairs screens, from generate_pair (complex FFT, Re and Im) or, with single, from
+// generate (Hermitian half spectrum, complex-to-real FFT).
+void check_static(double r0, int pairs, uint64_t seed, const char* fixture_key, bool single) {
   const Grid grid = Grid::symmetric(240, 0.5);
   const StaticScreenGenerator gen(grid, kL0);
   const VonKarman vk(r0, kL0);
@@ -123,11 +125,16 @@ void check_static(double r0, int pairs, uint64_t seed, const char* fixture_key) 
   Rng rng(seed);
   std::vector<double> a(grid.size()), b(grid.size());
   for (int k = 0; k < pairs; ++k) {
-    gen.generate_pair(rng, r0, a.data(), b.data());
+    if (single) {
+      gen.generate(rng, r0, a.data());
+      gen.generate(rng, r0, b.data());
+    } else {
+      gen.generate_pair(rng, r0, a.data(), b.data());
+    }
     stats.add(a.data());
     stats.add(b.data());
   }
-  std::printf("static screens, r0 = %.6f m, %d screens:\n", r0, 2 * pairs);
+  std::printf("static screens (%s), r0 = %.6f m, %d screens:\n", single ? "generate" : "generate_pair", r0, 2 * pairs);
   EXPECT_LT(std::abs(report("tip/tilt-removed variance", stats.tiptilt_removed, vk.variance_tiptilt_removed(kD))), 0.05);
   EXPECT_LT(std::abs(report("piston-removed variance", stats.piston_removed, vk.variance_piston_removed(kD))), 0.05);
   for (int lag : {4, 16, 64}) {
@@ -153,8 +160,16 @@ void check_static(double r0, int pairs, uint64_t seed, const char* fixture_key) 
   expect_matches_fixture("fixture: piston removed", stats.piston_removed, ref["phase_var_piston_removed_rad2_at_1p5um"]);
 }
 
-TEST(StaticScreenStatistics, WeakTurbulenceMatchesTheoryAndReference) { check_static(kR0Weak, 800, 101, "r0_0.25"); }
-TEST(StaticScreenStatistics, StrongTurbulenceMatchesTheoryAndReference) { check_static(kR0Strong, 400, 202, "r0_0.10"); }
+TEST(StaticScreenStatistics, WeakTurbulenceMatchesTheoryAndReference) { check_static(kR0Weak, 800, 101, "r0_0.25", false); }
+TEST(StaticScreenStatistics, StrongTurbulenceMatchesTheoryAndReference) { check_static(kR0Strong, 400, 202, "r0_0.10", false); }
+// The piston-removed variance has a per-screen spread of ~75 %: 2400 screens put the 5 %
+// tolerance at 3 standard errors (the pair runs above, 800-1600 screens, are at 1.8-2.7).
+TEST(StaticScreenStatistics, SingleScreensWeakTurbulenceMatchTheoryAndReference) {
+  check_static(kR0Weak, 1200, 303, "r0_0.25", true);
+}
+TEST(StaticScreenStatistics, SingleScreensStrongTurbulenceMatchTheoryAndReference) {
+  check_static(kR0Strong, 1200, 404, "r0_0.10", true);
+}
 
 TEST(StaticScreenStatistics, OtherGridSizesMatchTheMethodsExpectation) {
   // Odd and non-240 grids: the structure function at small lags equals the exact expectation of
@@ -165,15 +180,21 @@ TEST(StaticScreenStatistics, OtherGridSizesMatchTheMethodsExpectation) {
     ScreenStats stats(grid, {1, 3});
     Rng rng(n);
     std::vector<float> a(grid.size()), b(grid.size());
+    ScreenStats singles(grid, {1, 3});
     for (int k = 0; k < 200; ++k) {
       gen.generate_pair(rng, 0.1, a.data(), b.data());
       stats.add(a.data());
       stats.add(b.data());
+      gen.generate(rng, 0.1, a.data());
+      singles.add(a.data());
+      gen.generate(rng, 0.1, a.data());
+      singles.add(a.data());
     }
-    for (int lag : {1, 3}) {
-      EXPECT_NEAR(stats.dx(lag).mean() / gen.expected_structure_function(lag * grid.delta, 0, 0.1), 1.0, 0.04) << n;
-      EXPECT_NEAR(stats.dy(lag).mean() / gen.expected_structure_function(0, lag * grid.delta, 0.1), 1.0, 0.04) << n;
-    }
+    for (const ScreenStats* st : {&stats, &singles})
+      for (int lag : {1, 3}) {
+        EXPECT_NEAR(st->dx(lag).mean() / gen.expected_structure_function(lag * grid.delta, 0, 0.1), 1.0, 0.04) << n;
+        EXPECT_NEAR(st->dy(lag).mean() / gen.expected_structure_function(0, lag * grid.delta, 0.1), 1.0, 0.04) << n;
+      }
   }
 }
 
