@@ -1,6 +1,8 @@
 // Every way a configuration can be wrong, and what the error says.
 #include <gtest/gtest.h>
 
+#include "tests/config/temp_config.hpp"
+
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -19,22 +21,7 @@ namespace {
 const std::string kConfigDir = SAPPS_CONFIG_DIR;
 
 std::string write_temp(const std::string& text, const std::string& name = "config.toml") {
-  // The folders are removed when the test program exits.
-  static struct Cleanup {
-    std::vector<std::filesystem::path> dirs;
-    ~Cleanup() {
-      std::error_code ec;
-      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
-    }
-  } cleanup;
-  static std::atomic<int> counter{0};
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("sapps_config_errors_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  std::filesystem::create_directories(dir);
-  cleanup.dirs.push_back(dir);
-  const auto path = dir / name;
-  std::ofstream(path) << text;
-  return path.string();
+  return testing_util::write_temp_config(text, name);
 }
 
 // Runs f, which must throw ConfigError, and returns the error.

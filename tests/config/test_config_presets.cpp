@@ -1,6 +1,8 @@
 // Presets, overrides of every type, TOML round trip, the docs file.
 #include <gtest/gtest.h>
 
+#include "tests/config/temp_config.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
@@ -20,24 +22,7 @@ namespace {
 
 const std::string kConfigDir = SAPPS_CONFIG_DIR;
 
-std::string write_temp(const std::string& text) {
-  // The folders are removed when the test program exits.
-  static struct Cleanup {
-    std::vector<std::filesystem::path> dirs;
-    ~Cleanup() {
-      std::error_code ec;
-      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
-    }
-  } cleanup;
-  static std::atomic<int> counter{0};
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("sapps_config_presets_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-  std::filesystem::create_directories(dir);
-  cleanup.dirs.push_back(dir);
-  const auto path = dir / "config.toml";
-  std::ofstream(path) << text;
-  return path.string();
-}
+std::string write_temp(const std::string& text) { return testing_util::write_temp_config(text); }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
