@@ -5,6 +5,7 @@
 #include <cstring>
 #include <new>
 #include <string>
+#include <type_traits>
 
 #if defined(__AVX__) && defined(__FMA__)
 #include <immintrin.h>
@@ -182,6 +183,41 @@ InfiniteScreenModel::InfiniteScreenModel(const Grid& grid, double L0, uint64_t s
 
   Eigen::Map<Eigen::MatrixXf>(const_cast<float*>(A_f_.data()), n, nz) = A_d_.cast<float>();
   Eigen::Map<Eigen::MatrixXf>(const_cast<float*>(B_f_.data()), n, n) = B_d_.cast<float>();
+  pack_panels();
+}
+
+namespace {
+template <class Real>
+void pack_panels_as(const InfiniteScreenModel::View<Real>& A, const InfiniteScreenModel::View<Real>& B, int n,
+                    const std::vector<size_t>& offset, char* base) {
+  constexpr int R = InfiniteScreenModel::panel_rows<Real>();
+  for (size_t p = 0; p < offset.size(); ++p) {
+    Real* dst = reinterpret_cast<Real*>(base + offset[p]);
+    const int i0 = int(p) * R, bcols = std::min(n, i0 + R);
+    auto column = [&](auto value) {
+      for (int r = 0; r < R; ++r) dst[r] = i0 + r < n ? value(i0 + r) : Real(0);
+      dst += R;
+    };
+    for (int c = 0; c < bcols; ++c) column([&](int row) { return B(row, c); });
+    for (int block : {2, 1, 0})
+      for (int c = 0; c < n; ++c) column([&](int row) { return A(row, block * n + c); });
+  }
+}
+}  // namespace
+
+void InfiniteScreenModel::pack_panels() {
+  char* base = storage_.as<char>();
+  pack_panels_as<double>(A_d_, B_d_, grid_.n, panel_offset_d_, base);
+  pack_panels_as<float>(A_f_, B_f_, grid_.n, panel_offset_f_, base);
+}
+
+template <>
+const double* InfiniteScreenModel::panel<double>(int p) const {
+  return reinterpret_cast<const double*>(storage_.as<char>() + panel_offset_d_[p]);
+}
+template <>
+const float* InfiniteScreenModel::panel<float>(int p) const {
+  return reinterpret_cast<const float*>(storage_.as<char>() + panel_offset_f_[p]);
 }
 
 namespace {
@@ -192,12 +228,25 @@ void InfiniteScreenModel::bind_views(bool allocate) {
   const int n = grid_.n, nz = 3 * n;
   const size_t a_d = round_up64(sizeof(double) * size_t(n) * nz), b_d = round_up64(sizeof(double) * size_t(n) * n);
   const size_t a_f = round_up64(sizeof(float) * size_t(n) * nz), b_f = round_up64(sizeof(float) * size_t(n) * n);
-  if (allocate && storage_.bytes() != a_d + b_d + a_f + b_f) storage_ = LargeBuffer(a_d + b_d + a_f + b_f);
-  if (storage_.bytes() != a_d + b_d + a_f + b_f) {  // moved from a moved-from model: empty views
+  // The panels follow the four matrices.
+  size_t total = a_d + b_d + a_f + b_f;
+  auto lay_out = [&](std::vector<size_t>& offset, int R, size_t bytes) {
+    offset.clear();
+    for (int i0 = 0; i0 < n; i0 += R) {
+      offset.push_back(total);
+      total += round_up64(bytes * R * size_t(std::min(n, i0 + R) + 3 * n));
+    }
+  };
+  lay_out(panel_offset_d_, panel_rows<double>(), sizeof(double));
+  lay_out(panel_offset_f_, panel_rows<float>(), sizeof(float));
+  if (allocate && storage_.bytes() != total) storage_ = LargeBuffer(total);
+  if (storage_.bytes() != total) {  // moved from a moved-from model: empty views
     new (&A_d_) View<double>(nullptr, 0, 0);
     new (&B_d_) View<double>(nullptr, 0, 0);
     new (&A_f_) View<float>(nullptr, 0, 0);
     new (&B_f_) View<float>(nullptr, 0, 0);
+    panel_offset_d_.clear();
+    panel_offset_f_.clear();
     return;
   }
   char* base = storage_.as<char>();
@@ -254,27 +303,132 @@ const InfiniteScreenModel::View<float>& InfiniteScreenModel::B_as<float>() const
 }
 
 // =============================================================================================
-// Kernels: weighted sums of columns written transposed (column-major in, row-major out)
+// Kernels
 // =============================================================================================
 namespace {
 
-// out[iy*n + j] = Σ_{t<taps} w[t] · cols[j + t][iy], for j, iy in [0, n). cols has n + taps - 1
-// entries. Tiles of W×W (W = SIMD width) are summed in registers and transposed on the way out.
+#if defined(__AVX__) && defined(__FMA__)
 template <class Real>
-void columns_to_rows_scalar(const Real* const* cols, const Real* w, int taps, int n, Real* out, int j0, int j1, int i0,
-                            int i1) {
+struct Simd;
+template <>
+struct Simd<float> {
+  using V = __m256;
+  static constexpr int kWidth = 8;
+  static V load(const float* p) { return _mm256_load_ps(p); }
+  static V loadu(const float* p) { return _mm256_loadu_ps(p); }
+  static void store(float* p, V v) { _mm256_store_ps(p, v); }
+  static V broadcast(const float* p) { return _mm256_broadcast_ss(p); }
+  static V set1(float x) { return _mm256_set1_ps(x); }
+  static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
+  static V fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+};
+template <>
+struct Simd<double> {
+  using V = __m256d;
+  static constexpr int kWidth = 4;
+  static V load(const double* p) { return _mm256_load_pd(p); }
+  static V loadu(const double* p) { return _mm256_loadu_pd(p); }
+  static void store(double* p, V v) { _mm256_store_pd(p, v); }
+  static V broadcast(const double* p) { return _mm256_broadcast_sd(p); }
+  static V set1(double x) { return _mm256_set1_pd(x); }
+  static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
+  static V fma(V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); }
+};
+#endif
+
+// ---------------------------------------------------------------------------------------------
+// Extrusion: acc[g][q][0..R) += Σ_{c < cols} block_g[c·R .. c·R + R) · x_q[c] for G row panels
+// (blocks of the model's panel layout, R = panel_rows) and Q vectors, the accumulators held in
+// registers over the whole block. Every accumulator element sees its terms in increasing c
+// whatever G and Q, so a column's value does not depend on how extrusions are grouped. G panels
+// at once give the Q = 1 products enough independent chains to hide the FMA latency.
+template <class Real, int Q, int G>
+void panel_fma(const Real* const* block, int cols, const Real* const* x, Real* const (*acc)[Q]) {
+  constexpr int R = InfiniteScreenModel::panel_rows<Real>();
+#if defined(__AVX__) && defined(__FMA__)
+  using S = Simd<Real>;
+  constexpr int NV = R / S::kWidth;
+  typename S::V a[G][Q][NV];
+  for (int g = 0; g < G; ++g)
+    for (int q = 0; q < Q; ++q)
+      for (int v = 0; v < NV; ++v) a[g][q][v] = S::load(acc[g][q] + v * S::kWidth);
+  for (int c = 0; c < cols; ++c) {
+    typename S::V xb[Q];
+    for (int q = 0; q < Q; ++q) xb[q] = S::broadcast(x[q] + c);
+    for (int g = 0; g < G; ++g) {
+      const Real* m = block[g] + size_t(c) * R;
+      for (int v = 0; v < NV; ++v) {
+        const typename S::V mv = S::load(m + v * S::kWidth);
+        for (int q = 0; q < Q; ++q) a[g][q][v] = S::fma(mv, xb[q], a[g][q][v]);
+      }
+    }
+  }
+  for (int g = 0; g < G; ++g)
+    for (int q = 0; q < Q; ++q)
+      for (int v = 0; v < NV; ++v) S::store(acc[g][q] + v * S::kWidth, a[g][q][v]);
+#else
+  for (int g = 0; g < G; ++g)
+    for (int c = 0; c < cols; ++c)
+      for (int q = 0; q < Q; ++q)
+        for (int r = 0; r < R; ++r) acc[g][q][r] = std::fma(block[g][size_t(c) * R + r], x[q][c], acc[g][q][r]);
+#endif
+}
+
+// The same block of every panel p (its start: first(p)) with one vector, G = 3 panels at a time.
+template <class Real, class First>
+void all_panels_fma(int panels, int cols, First first, const Real* x, Real* acc) {
+  constexpr int R = InfiniteScreenModel::panel_rows<Real>();
+  const Real* xs[1] = {x};
+  int p = 0;
+  for (; p + 3 <= panels; p += 3) {
+    const Real* b[3] = {first(p), first(p + 1), first(p + 2)};
+    Real* const a[3][1] = {{acc + size_t(p) * R}, {acc + size_t(p + 1) * R}, {acc + size_t(p + 2) * R}};
+    panel_fma<Real, 1, 3>(b, cols, xs, a);
+  }
+  for (; p < panels; ++p) {
+    const Real* b[1] = {first(p)};
+    Real* const a[1][1] = {{acc + size_t(p) * R}};
+    panel_fma<Real, 1, 1>(b, cols, xs, a);
+  }
+}
+
+// One panel, Q vectors (Q = 1..3 at run time).
+template <class Real>
+void panel_fma_q(const Real* block, int cols, int q, const Real* const* x, Real* const* acc) {
+  const Real* b[1] = {block};
+  switch (q) {
+    case 1: {
+      Real* const a[1][1] = {{acc[0]}};
+      panel_fma<Real, 1, 1>(b, cols, x, a);
+      break;
+    }
+    case 2: {
+      Real* const a[1][2] = {{acc[0], acc[1]}};
+      panel_fma<Real, 2, 1>(b, cols, x, a);
+      break;
+    }
+    default: {
+      Real* const a[1][3] = {{acc[0], acc[1], acc[2]}};
+      panel_fma<Real, 3, 1>(b, cols, x, a);
+      break;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shifts: out[iy*n + j] = Σ_{t<T} w[t] · cols[j + t][iy] for j, iy in [0, n), from column
+// pointers (column-major in, row-major out; cols has n + T - 1 entries). T = 1 with w = {1} is a
+// transpose. Tiles of W rows × 8 output columns are summed in registers, each input column
+// loaded once per tile, and transposed on the way out. Each output sums its taps in order t =
+// 0, 1, ... starting from w[0]·c (the rounding of the scalar loop).
+template <class Real, int T>
+void columns_to_rows_scalar(const Real* const* cols, const Real* w, int n, Real* out, int j0, int j1, int i0, int i1) {
   for (int iy = i0; iy < i1; ++iy)
     for (int j = j0; j < j1; ++j) {
-      Real s = 0;
-      for (int t = 0; t < taps; ++t) s += w[t] * cols[j + t][iy];
+      Real s = w[0] * cols[j][iy];
+      for (int t = 1; t < T; ++t) s = std::fma(w[t], cols[j + t][iy], s);
       out[size_t(iy) * n + j] = s;
     }
-}
-// taps == 1 with weight 1: an exact transpose.
-template <class Real>
-void transpose_scalar(const Real* const* cols, int n, Real* out, int j0, int j1, int i0, int i1) {
-  for (int iy = i0; iy < i1; ++iy)
-    for (int j = j0; j < j1; ++j) out[size_t(iy) * n + j] = cols[j][iy];
 }
 
 #if defined(__AVX__) && defined(__FMA__)
@@ -306,108 +460,46 @@ inline void transpose4_store(__m256d r0, __m256d r1, __m256d r2, __m256d r3, dou
   _mm256_storeu_pd(out + 2 * stride, _mm256_permute2f128_pd(t0, t2, 0x31));
   _mm256_storeu_pd(out + 3 * stride, _mm256_permute2f128_pd(t1, t3, 0x31));
 }
+inline void store_tile(const __m256 (&r)[8], float* out, size_t stride) {
+  transpose8_store(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], out, stride);
+}
+inline void store_tile(const __m256d (&r)[8], double* out, size_t stride) {
+  transpose4_store(r[0], r[1], r[2], r[3], out, stride);
+  transpose4_store(r[4], r[5], r[6], r[7], out + 4, stride);
+}
+#endif
 
-template <bool kTranspose>
-void columns_to_rows_avx(const float* const* cols, const float* w, int taps, int n, float* out) {
-  const int nb = n / 8 * 8;
+template <class Real, int T>
+void columns_to_rows(const Real* const* cols, const Real* w, int n, Real* out) {
+#if defined(__AVX__) && defined(__FMA__)
+  using S = Simd<Real>;
+  constexpr int W = S::kWidth;  // rows per tile
+  const int rb = n / W * W, cb = n / 8 * 8;
   const size_t stride = size_t(n);
-  for (int i0 = 0; i0 < nb; i0 += 8)
-    for (int j0 = 0; j0 < nb; j0 += 8) {
-      __m256 r[8];
-      for (int j = 0; j < 8; ++j) {
-        if constexpr (kTranspose) {
-          r[j] = _mm256_loadu_ps(cols[j0 + j] + i0);
-        } else {
-          __m256 s = _mm256_mul_ps(_mm256_set1_ps(w[0]), _mm256_loadu_ps(cols[j0 + j] + i0));
-          for (int t = 1; t < taps; ++t)
-            s = _mm256_fmadd_ps(_mm256_set1_ps(w[t]), _mm256_loadu_ps(cols[j0 + j + t] + i0), s);
-          r[j] = s;
+  typename S::V wv[T];
+  for (int t = 0; t < T; ++t) wv[t] = S::set1(w[t]);
+  for (int i0 = 0; i0 < rb; i0 += W)
+    for (int j0 = 0; j0 < cb; j0 += 8) {
+      typename S::V r[8] = {};  // every r[j] is set at q = j first
+#pragma GCC unroll 16
+      for (int q = 0; q < 8 + T - 1; ++q) {  // input column j0 + q feeds outputs j = q - t
+        const typename S::V v = S::loadu(cols[j0 + q] + i0);
+#pragma GCC unroll 8
+        for (int j = 0; j < 8; ++j) {
+          const int t = q - j;
+          if (t == 0)
+            r[j] = T == 1 ? v : S::mul(wv[0], v);
+          else if (t > 0 && t < T)
+            r[j] = S::fma(wv[t], v, r[j]);
         }
       }
-      transpose8_store(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], out + size_t(i0) * stride + j0, stride);
+      store_tile(r, out + size_t(i0) * stride + j0, stride);
     }
-  // Remainders (n not a multiple of 8).
-  if (nb < n) {
-    if constexpr (kTranspose) {
-      transpose_scalar(cols, n, out, nb, n, 0, n);
-      transpose_scalar(cols, n, out, 0, nb, nb, n);
-    } else {
-      columns_to_rows_scalar(cols, w, taps, n, out, nb, n, 0, n);
-      columns_to_rows_scalar(cols, w, taps, n, out, 0, nb, nb, n);
-    }
-  }
-}
-
-template <bool kTranspose>
-void columns_to_rows_avx(const double* const* cols, const double* w, int taps, int n, double* out) {
-  const int nb = n / 4 * 4;
-  const size_t stride = size_t(n);
-  for (int i0 = 0; i0 < nb; i0 += 4)
-    for (int j0 = 0; j0 < nb; j0 += 4) {
-      __m256d r[4];
-      for (int j = 0; j < 4; ++j) {
-        if constexpr (kTranspose) {
-          r[j] = _mm256_loadu_pd(cols[j0 + j] + i0);
-        } else {
-          __m256d s = _mm256_mul_pd(_mm256_set1_pd(w[0]), _mm256_loadu_pd(cols[j0 + j] + i0));
-          for (int t = 1; t < taps; ++t)
-            s = _mm256_fmadd_pd(_mm256_set1_pd(w[t]), _mm256_loadu_pd(cols[j0 + j + t] + i0), s);
-          r[j] = s;
-        }
-      }
-      transpose4_store(r[0], r[1], r[2], r[3], out + size_t(i0) * stride + j0, stride);
-    }
-  if (nb < n) {
-    if constexpr (kTranspose) {
-      transpose_scalar(cols, n, out, nb, n, 0, n);
-      transpose_scalar(cols, n, out, 0, nb, nb, n);
-    } else {
-      columns_to_rows_scalar(cols, w, taps, n, out, nb, n, 0, n);
-      columns_to_rows_scalar(cols, w, taps, n, out, 0, nb, nb, n);
-    }
-  }
-}
-#endif
-
-template <class Real>
-void columns_to_rows(const Real* const* cols, const Real* w, int taps, int n, Real* out) {
-#if defined(__AVX__) && defined(__FMA__)
-  columns_to_rows_avx<false>(cols, w, taps, n, out);
+  if (cb < n) columns_to_rows_scalar<Real, T>(cols, w, n, out, cb, n, 0, n);
+  if (rb < n) columns_to_rows_scalar<Real, T>(cols, w, n, out, 0, cb, rb, n);
 #else
-  columns_to_rows_scalar(cols, w, taps, n, out, 0, n, 0, n);
+  columns_to_rows_scalar<Real, T>(cols, w, n, out, 0, n, 0, n);
 #endif
-}
-template <class Real>
-void transpose_columns(const Real* const* cols, int n, Real* out) {
-#if defined(__AVX__) && defined(__FMA__)
-  columns_to_rows_avx<true>(cols, nullptr, 1, n, out);
-#else
-  transpose_scalar(cols, n, out, 0, n, 0, n);
-#endif
-}
-
-// out[j] = Σ_t w[t] · r[clamp(j + off + t)], j in [0, n), clamp to [0, n-1] ('nearest').
-template <class Real, int kTaps>
-void interpolate_row(const Real* r, int n, int off, const Real* w, Real* out) {
-  auto at = [&](int i) { return r[i < 0 ? 0 : (i >= n ? n - 1 : i)]; };
-  const int lo = std::max(0, -off);                    // first j with every tap inside
-  const int hi = std::min(n, n - (kTaps - 1) - off);  // one past the last such j
-  for (int j = 0; j < lo; ++j) {
-    Real s = 0;
-    for (int t = 0; t < kTaps; ++t) s += w[t] * at(j + off + t);
-    out[j] = s;
-  }
-  const Real* base = r + off;
-  for (int j = lo; j < hi; ++j) {  // vectorises: fixed taps, contiguous
-    Real s = w[0] * base[j];
-    for (int t = 1; t < kTaps; ++t) s += w[t] * base[j + t];
-    out[j] = s;
-  }
-  for (int j = std::max(hi, lo); j < n; ++j) {
-    Real s = 0;
-    for (int t = 0; t < kTaps; ++t) s += w[t] * at(j + off + t);
-    out[j] = s;
-  }
 }
 
 // scipy.ndimage's order-5 interpolation weights for the 6 knots floor(x)-2 .. floor(x)+3
@@ -441,73 +533,115 @@ void cubic_weights(double x, double* w) {
 constexpr double kSplinePoles[2] = {-0.430575347099973791851434783493520110, -0.043096288203264653822712376822550182};
 constexpr int kSplinePad = 12;  // scipy pads 12 px by edge replication for mode 'nearest'
 
-// In-place IIR prefilter of m columns of n rows (column-major, column c at coef + c·n), with
-// scipy's mirror initialisation (ni_splines.c), one pole at a time. The loops run over rows, so
-// they vectorise.
+// The quintic B-spline prefilter of m columns of `rows` values (scipy's ni_splines.c: per pole a
+// causal and an anti-causal first-order pass, mirror initialisation at both row ends), from the
+// input columns in[i] to the output columns out[i] (which may point into work; in may not),
+// through `work` (m contiguous columns). The loops run over rows, so they vectorise; the
+// arithmetic is the in-place algorithm's, term for term. exact_start = false replaces the causal
+// initialisation at column 0 by the plain value there (for a window whose first columns are
+// discarded: the error decays as 0.43^i).
 template <class Real>
-void spline5_prefilter(Real* coef, int m, int n) {
-  const int rows = n;
-  auto col = [&](int c) { return coef + size_t(c) * n; };
-  for (const double zd : kSplinePoles) {
+void spline5_prefilter(const Real* const* in, Real* const* out, Real* work, int m, int rows, bool exact_start) {
+  auto wcol = [&](int c) { return work + size_t(c) * rows; };
+  for (int pole = 0; pole < 2; ++pole) {
+    const double zd = kSplinePoles[pole];
     const Real z = Real(zd);
+    auto src = [&](int c) -> const Real* { return pole == 0 ? in[c] : wcol(c); };
+    auto dst = [&](int c) -> Real* { return pole == 0 ? wcol(c) : out[c]; };  // of the anti-causal pass
     // Causal initialisation (_init_causal_mirror): c0 = (c0 + z^(m-1) c_{m-1} +
     // Σ_{i=1}^{m-2} z^i (c_i + z^(m-1) c_{m-1-i})) / (1 - z^(2(m-1))). Terms below 1e-20 are dropped.
+    // (Summed per row block below, the running value in registers.)
     const double zn1 = std::pow(zd, m - 1);
     const Real zn1r = Real(zn1);
-    Real* c0 = col(0);
-    const Real* cl = col(m - 1);
-    for (int iy = 0; iy < rows; ++iy) c0[iy] += zn1r * cl[iy];
-    double zi = zd;
-    for (int i = 1; i < m - 1 && std::abs(zi) > 1e-20; ++i, zi *= zd) {
-      const Real zr = Real(zi);
-      const Real* ci = col(i);
-      const Real* cm = col(m - 1 - i);
-      for (int iy = 0; iy < rows; ++iy) c0[iy] += zr * (ci[iy] + zn1r * cm[iy]);
-    }
     const Real norm = Real(1.0 / (1.0 - zn1 * zn1));
-    for (int iy = 0; iy < rows; ++iy) c0[iy] *= norm;
+    int init_terms = 0;  // i = 1 .. init_terms
+    for (double zi = zd; init_terms + 1 < m - 1 && std::abs(zi) > 1e-20; zi *= zd) ++init_terms;
+    Real zpow[64];
+    {
+      double zi = zd;
+      for (int i = 1; i <= init_terms && i < 64; ++i, zi *= zd) zpow[i] = Real(zi);
+    }
+    if (init_terms >= 64) init_terms = 63;  // |z|^63 < 1e-20 for both poles: never reached
     // Causal pass, then anti-causal initialisation (_init_anticausal_mirror) and pass. In blocks of
     // kBlock rows whose running value stays in registers (the loads of c[i-1] would otherwise
     // dominate), wide enough to hide the FMA latency of the recursion.
     constexpr int kBlock = 64 / sizeof(Real) * 4;  // 4 cache lines = 8 AVX vectors
     const Real k = Real(zd / (zd * zd - 1.0));
-    for (int b0 = 0; b0 < rows; b0 += kBlock) {
+    // One block of B rows from row b0, its running value in registers.
+    auto block = [&](auto rows_tag, int b0) {
+      constexpr int B = decltype(rows_tag)::value;
+      using Block = Eigen::Array<Real, B, 1>;
+      using BlockMap = Eigen::Map<Block, Eigen::Unaligned>;
+      using ConstBlockMap = Eigen::Map<const Block, Eigen::Unaligned>;
+      Block run = ConstBlockMap(src(0) + b0);
+      if (exact_start) {
+        run += zn1r * ConstBlockMap(src(m - 1) + b0);
+        for (int i = 1; i <= init_terms; ++i)
+          run += zpow[i] * (ConstBlockMap(src(i) + b0) + zn1r * ConstBlockMap(src(m - 1 - i) + b0));
+        run *= norm;
+      }
+      BlockMap(wcol(0) + b0) = run;
+      for (int i = 1; i < m; ++i) {
+        run = ConstBlockMap(src(i) + b0) + z * run;
+        BlockMap(wcol(i) + b0) = run;
+      }
+      // run = c[m-1] (causal); c[m-1] = (z c[m-2] + c[m-1]) k.
+      run = (z * BlockMap(wcol(m - 2) + b0) + run) * k;
+      BlockMap(dst(m - 1) + b0) = run;
+      for (int i = m - 2; i >= 0; --i) {
+        run = z * (run - BlockMap(wcol(i) + b0));
+        BlockMap(dst(i) + b0) = run;
+      }
+    };
+    for (int b0 = 0; b0 < rows;) {
       if (rows - b0 >= kBlock) {
-        using Block = Eigen::Array<Real, kBlock, 1>;
-        using BlockMap = Eigen::Map<Block, Eigen::Unaligned>;
-        Block run = BlockMap(col(0) + b0);
-        for (int i = 1; i < m; ++i) {
-          BlockMap ci(col(i) + b0);
-          run = ci + z * run;
-          ci = run;
-        }
-        // run = c[m-1] (causal); c[m-1] = (z c[m-2] + c[m-1]) k.
-        {
-          run = (z * BlockMap(col(m - 2) + b0) + run) * k;
-          BlockMap(col(m - 1) + b0) = run;
-        }
-        for (int i = m - 2; i >= 0; --i) {
-          BlockMap ci(col(i) + b0);
-          run = z * (run - ci);
-          ci = run;
-        }
+        block(std::integral_constant<int, kBlock>(), b0);
+        b0 += kBlock;
+      } else if (rows - b0 >= kBlock / 2) {
+        block(std::integral_constant<int, kBlock / 2>(), b0);
+        b0 += kBlock / 2;
+      } else if (rows - b0 >= kBlock / 4) {
+        block(std::integral_constant<int, kBlock / 4>(), b0);
+        b0 += kBlock / 4;
+      } else if (rows - b0 >= kBlock / 8) {
+        block(std::integral_constant<int, kBlock / 8>(), b0);
+        b0 += kBlock / 8;
       } else {
         const int w = rows - b0;
+        {
+          Real* c0 = wcol(0) + b0;
+          const Real* s0 = src(0) + b0;
+          for (int l = 0; l < w; ++l) c0[l] = s0[l];
+          if (exact_start) {
+            const Real* cl = src(m - 1) + b0;
+            for (int l = 0; l < w; ++l) c0[l] += zn1r * cl[l];
+            for (int i = 1; i <= init_terms; ++i) {
+              const Real* ci = src(i) + b0;
+              const Real* cm = src(m - 1 - i) + b0;
+              for (int l = 0; l < w; ++l) c0[l] += zpow[i] * (ci[l] + zn1r * cm[l]);
+            }
+            for (int l = 0; l < w; ++l) c0[l] *= norm;
+          }
+        }
         for (int i = 1; i < m; ++i) {
-          Real* ci = col(i) + b0;
-          const Real* cp = col(i - 1) + b0;
-          for (int l = 0; l < w; ++l) ci[l] += z * cp[l];
+          Real* ci = wcol(i) + b0;
+          const Real* si = src(i) + b0;
+          const Real* cp = wcol(i - 1) + b0;
+          for (int l = 0; l < w; ++l) ci[l] = si[l] + z * cp[l];
         }
         {
-          Real* cl2 = col(m - 1) + b0;
-          const Real* cp = col(m - 2) + b0;
-          for (int l = 0; l < w; ++l) cl2[l] = (z * cp[l] + cl2[l]) * k;
+          Real* cl2 = dst(m - 1) + b0;
+          const Real* cl = wcol(m - 1) + b0;
+          const Real* cp = wcol(m - 2) + b0;
+          for (int l = 0; l < w; ++l) cl2[l] = (z * cp[l] + cl[l]) * k;
         }
         for (int i = m - 2; i >= 0; --i) {
-          Real* ci = col(i) + b0;
-          const Real* cn = col(i + 1) + b0;
-          for (int l = 0; l < w; ++l) ci[l] = z * (cn[l] - ci[l]);
+          Real* di = dst(i) + b0;
+          const Real* ci = wcol(i) + b0;
+          const Real* dn = dst(i + 1) + b0;
+          for (int l = 0; l < w; ++l) di[l] = z * (dn[l] - ci[l]);
         }
+        b0 = rows;
       }
     }
   }
@@ -518,6 +652,12 @@ void spline5_prefilter(Real* coef, int m, int n) {
 // =============================================================================================
 // State
 // =============================================================================================
+
+// Distance (columns) over which a change of the prefilter's input, or an approximate boundary of
+// a window, has decayed below the rounding of Real: |z1|^K, z1 = -0.4306, is 9e-9 for K = 22 and
+// 8e-17 for K = 44.
+template <class Real>
+constexpr int kSplineReach = sizeof(Real) == 4 ? 22 : 44;
 
 template <class Real>
 InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const StaticScreenGenerator& generator, double r0,
@@ -535,14 +675,29 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
     throw InputError("InfiniteScreen: the model's L0 (" + std::to_string(model.L0()) + ") differs from the generator's (" +
                      std::to_string(generator.L0()) + ")");
   noise_scale_ = std::pow(r0, -5.0 / 6.0);
-  const size_t nn = size_t(n_) * n_;
-  ring_.assign(2 * nn, Real(0));
-  out_.assign(nn, Real(0));
-  coeffs_.assign(size_t(n_ + 2 * kSplinePad) * n_, Real(0));
-  stencil_.assign(3 * size_t(n_), Real(0));
-  noise_.assign(n_, Real(0));
-  innovation_.assign(n_, Real(0));
-  pointers_.assign(n_ + 8, nullptr);
+  const int n = n_, m = n + 2 * kSplinePad;
+  constexpr int R = InfiniteScreenModel::panel_rows<Real>();
+  panels_ = (n + R - 1) / R;
+  // One buffer for the state, each array at a 64-byte boundary.
+  size_t total = 0;
+  auto place = [&](size_t count) {
+    const size_t at = total;
+    total += (count * sizeof(Real) + 63) / 64 * 64;
+    return at / sizeof(Real);
+  };
+  const size_t nn = size_t(n) * n;
+  screen_at_ = place(nn);
+  out_at_ = place(nn);
+  coef_at_ = place(size_t(m) * n);
+  window_at_ = place(size_t(m) * n);
+  gather_at_ = place(3 * size_t(n));
+  noise_at_ = place(3 * size_t(n));
+  acc_at_ = place(3 * size_t(panels_) * R);
+  state_ = LargeBuffer(total);
+  std::memset(buf(screen_at_), 0, sizeof(Real) * nn);  // a flat screen
+  std::memset(buf(out_at_), 0, sizeof(Real) * nn);
+  pointers_.assign(m + 8, nullptr);
+  out_pointers_.assign(m, nullptr);
   dirty_ = false;  // flat screen, flat output
 }
 
@@ -554,65 +709,81 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
 }
 
 template <class Real>
-void InfiniteScreen<Real>::reset(Rng& rng) {
-  // Generate straight into the output buffer: it is also the unshifted phase.
-  generator_->generate(rng, r0_, out_.data());
+void InfiniteScreen<Real>::load_rows(const Real* rows) {
+  // Row-major n×n into the column ring (logical column L in slot L).
   const int n = n_;
-  for (int iy = 0; iy < n; ++iy) {
-    Real* r = ring_.data() + size_t(iy) * 2 * n;
-    std::memcpy(r, out_.data() + size_t(iy) * n, sizeof(Real) * n);
-    std::memcpy(r + n, r, sizeof(Real) * n);
-  }
+  for (int i = 0; i < n; ++i) pointers_[i] = rows + size_t(i) * n;
+  const Real one = 1;
+  columns_to_rows<Real, 1>(pointers_.data(), &one, n, buf(screen_at_));  // rows are the columns of the transpose
   head_ = 0;
   t_ = shift_px_ = 0;
   extruded_ = 0;
   dirty_ = false;
-  coeffs_valid_ = false;
+  coef_valid_ = false;
+}
+
+template <class Real>
+void InfiniteScreen<Real>::reset(Rng& rng) {
+  // Generate straight into the output buffer: it is also the unshifted phase.
+  generator_->generate(rng, r0_, buf(out_at_));
+  load_rows(buf(out_at_));
 }
 
 template <class Real>
 void InfiniteScreen<Real>::set_screen(const double* phase) {
   if (!phase) throw InputError("InfiniteScreen::set_screen: null screen");
-  const int n = n_;
-  for (int iy = 0; iy < n; ++iy) {
-    Real* r = ring_.data() + size_t(iy) * 2 * n;
-    for (int ix = 0; ix < n; ++ix) r[ix] = r[ix + n] = out_[size_t(iy) * n + ix] = Real(phase[size_t(iy) * n + ix]);
-  }
-  head_ = 0;
-  t_ = shift_px_ = 0;
-  extruded_ = 0;
-  dirty_ = false;
-  coeffs_valid_ = false;
+  Real* out = buf(out_at_);
+  for (size_t i = 0; i < size_t(n_) * n_; ++i) out[i] = Real(phase[i]);
+  load_rows(out);
 }
 
 template <class Real>
-void InfiniteScreen<Real>::extrude_one(Rng& rng) {
+void InfiniteScreen<Real>::extrude(int k, Rng& rng) {
+  // k (<= 3) new columns y_0 .. y_{k-1} at once. Column j's stencil is [u_j; v_j; e_j]: u_j (the
+  // column n-1 after j extrusions) = c1, y_0, y_1; v_j (column n-2) = c2, c1, y_0; e_j (the extra
+  // pixels) = column n-1-d_iy+j of the current screen for row iy (d >= 2 keeps them there for
+  // j <= 2). Every column sums s·B r_j, then A3 e_j, A2 v_j, A1 u_j, each in column order (one
+  // rounding whatever k); A2 and A1 reach the not yet known y_j in later passes, so A3 and B are
+  // read once for all k columns, and A2, A1 once per column that needs them.
   const int n = n_;
-  using Vec = Eigen::Matrix<Real, Eigen::Dynamic, 1>;
-  using VecMap = Eigen::Map<Vec, Eigen::Aligned64>;
-  // Stencil z = [column n-1; column n-2; extra pixels], gathered row by row.
+  constexpr int R = InfiniteScreenModel::panel_rows<Real>();
+  const size_t pn = size_t(panels_) * R;
   const int* extra = model_->extra_column().data();
-  Real* z = stencil_.data();
-  for (int iy = 0; iy < n; ++iy) {
-    const Real* r = row(iy);
-    z[iy] = r[n - 1];
-    z[n + iy] = r[n - 2];
-    z[2 * n + iy] = r[extra[iy]];
+  Real* e = buf(gather_at_);
+  Real* r = buf(noise_at_);
+  Real* acc = buf(acc_at_);
+  for (int j = 0; j < k; ++j) {
+    for (int iy = 0; iy < n; ++iy) e[size_t(j) * n + iy] = column(extra[iy] + j)[iy];
+    fill_standard_normal(rng, r + size_t(j) * n, size_t(n));
+    for (int iy = 0; iy < n; ++iy) r[size_t(j) * n + iy] *= Real(noise_scale_);
   }
-  fill_standard_normal(rng, noise_.data(), size_t(n));
-  // new = A z + r0^(-5/6) B r
-  VecMap y(innovation_.data(), n);
-  y.noalias() = model_->template B_as<Real>().template triangularView<Eigen::Lower>() * VecMap(noise_.data(), n);
-  y *= Real(noise_scale_);
-  y.noalias() += model_->template A_as<Real>() * VecMap(stencil_.data(), 3 * n);
-  // It replaces logical column 0 (both copies in the doubled row); the head then moves on, which
-  // makes it logical column n-1.
-  for (int iy = 0; iy < n; ++iy) {
-    Real* r = ring_.data() + size_t(iy) * 2 * n;
-    r[head_] = r[head_ + n] = y[iy];
+  std::memset(acc, 0, sizeof(Real) * pn * k);
+  const Real* c1 = column(n - 1);
+  const Real* c2 = column(n - 2);
+  Real* y[3] = {acc, acc + pn, acc + 2 * pn};
+  const Real* rs[3] = {r, r + n, r + 2 * n};
+  const Real* es[3] = {e, e + n, e + 2 * n};
+  auto a_block = [&](int p, int block) {  // 0: A3 (extra pixels), 1: A2, 2: A1
+    const int bcols = std::min(n, p * R + R);
+    return model_->template panel<Real>(p) + size_t(bcols + block * n) * R;
+  };
+  for (int p = 0; p < panels_; ++p) {
+    const int bcols = std::min(n, p * R + R);
+    Real* const a[3] = {y[0] + size_t(p) * R, y[1] + size_t(p) * R, y[2] + size_t(p) * R};
+    panel_fma_q<Real>(model_->template panel<Real>(p), bcols, k, rs, a);
+    panel_fma_q<Real>(a_block(p, 0), n, k, es, a);
+    const Real* v[2] = {c2, c1};
+    panel_fma_q<Real>(a_block(p, 1), n, std::min(k, 2), v, a);
   }
-  head_ = head_ + 1 == n ? 0 : head_ + 1;
-  coeffs_valid_ = false;
+  all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, c1, y[0]);
+  if (k >= 2) {
+    if (k == 3) all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 1); }, y[0], y[2]);
+    all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[0], y[1]);
+  }
+  if (k == 3) all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[1], y[2]);
+  // The new columns replace logical columns 0 .. k-1, which then become n-k .. n-1.
+  for (int j = 0; j < k; ++j) std::memcpy(slot((head_ + j) % n), y[j], sizeof(Real) * n);
+  head_ = (head_ + k) % n;
 }
 
 template <class Real>
@@ -627,9 +798,14 @@ void InfiniteScreen<Real>::advance(double dx, Rng& rng) {
   int64_t k = int64_t(std::floor(r));
   const double frac = r - double(k);
   if (frac > 0.5 || (frac == 0.5 && ((extruded_ + k) & 1) != 0)) ++k;  // tie: even absolute count
-  for (int64_t i = 0; i < k; ++i) {
-    extrude_one(rng);
-    ++extruded_;
+  // Groups of up to 3 (the extra pixels stay inside the stored screen; for n < 6 fewer, so that
+  // the new columns never overwrite columns n-2, n-1 of the stencil).
+  const int64_t group = std::max(1, std::min(3, n_ - 3));
+  for (int64_t done = 0; done < k;) {
+    const int g = int(std::min(group, k - done));
+    extrude(g, rng);
+    done += g;
+    extruded_ += g;
   }
   shift_px_ = r - double(k);
   dirty_ = true;
@@ -656,33 +832,58 @@ void InfiniteScreen<Real>::set_interpolation(ShiftInterpolation interpolation) {
 template <class Real>
 const Real* InfiniteScreen<Real>::phase() {
   if (dirty_) {
-    compute_phase(out_.data());
+    compute_phase(buf(out_at_));
     dirty_ = false;
   }
-  return out_.data();
+  return buf(out_at_);
 }
 
 template <class Real>
 void InfiniteScreen<Real>::stored_screen(Real* out) const {
-  for (int iy = 0; iy < n_; ++iy) std::memcpy(out + size_t(iy) * n_, row(iy), sizeof(Real) * n_);
+  std::vector<const Real*> cols(n_);
+  for (int i = 0; i < n_; ++i) cols[i] = column(i);
+  const Real one = 1;
+  columns_to_rows<Real, 1>(cols.data(), &one, n_, out);
+}
+
+template <class Real>
+void InfiniteScreen<Real>::prefilter_window(int a, int b, int keep_a, int keep_b) {
+  // Input of logical coefficient column L: screen column clamp(L - pad) (scipy's 'edge' padding).
+  // The kept columns go straight to their ring slots, the others stay in the window scratch.
+  const int n = n_, m = n + 2 * kSplinePad, w = b - a;
+  Real* work = buf(window_at_);
+  const Real** in = pointers_.data();
+  for (int L = a; L < b; ++L) in[L - a] = column(std::clamp(L - kSplinePad, 0, n - 1));
+  std::vector<Real*>& out = out_pointers_;
+  for (int L = a; L < b; ++L)
+    out[L - a] = L >= keep_a && L < keep_b ? coefficient_slot((coef_head_ + L) % m) : work + size_t(L - a) * n;
+  spline5_prefilter<Real>(in, out.data(), work, w, n, /*exact_start=*/a == 0);
 }
 
 template <class Real>
 void InfiniteScreen<Real>::update_spline_coefficients() {
-  if (coeffs_valid_) return;
-  const int n = n_;
-  const int m = n + 2 * kSplinePad;
-  // Transpose the screen into columns kSplinePad .. kSplinePad+n-1 (column-major), replicate the
-  // edge columns into the pads (scipy's np.pad mode 'edge'), then filter along x.
-  Real* c = coeffs_.data();
-  for (int iy = 0; iy < n; ++iy) pointers_[iy] = row(iy);
-  transpose_columns(pointers_.data(), n, c + size_t(kSplinePad) * n);
-  for (int k = 0; k < kSplinePad; ++k) {
-    std::memcpy(c + size_t(k) * n, c + size_t(kSplinePad) * n, sizeof(Real) * n);
-    std::memcpy(c + size_t(kSplinePad + n + k) * n, c + size_t(kSplinePad + n - 1) * n, sizeof(Real) * n);
+  // The coefficients of logical column L (padded row position L) live in ring slot
+  // (coef_head_ + L) mod m. After k more extrusions the old columns moved by k: only the first
+  // pad + K and the last pad + k + K columns differ by more than the rounding (K = kSplineReach:
+  // the prefilter's impulse response decays as 0.43^|i|), and those are recomputed on windows
+  // K columns wider than kept; the window's inner end is approximate, its error decays over
+  // those K columns. Otherwise (a new screen, or many columns) the whole row is filtered, which
+  // is exactly scipy's algorithm.
+  const int n = n_, m = n + 2 * kSplinePad;
+  constexpr int K = kSplineReach<Real>;
+  const int64_t k = extruded_ - coef_extruded_;
+  if (coef_valid_ && k == 0) return;
+  const int64_t keep_right = kSplinePad + k + K, keep_left = kSplinePad + K;
+  if (!coef_valid_ || keep_right + keep_left + 2 * K >= m) {
+    coef_head_ = 0;
+    prefilter_window(0, m, 0, m);
+  } else {
+    coef_head_ = int((coef_head_ + k) % m);
+    prefilter_window(int(m - keep_right - K), m, int(m - keep_right), m);
+    prefilter_window(0, int(keep_left + K), 0, int(keep_left));
   }
-  spline5_prefilter(c, m, n);
-  coeffs_valid_ = true;
+  coef_valid_ = true;
+  coef_extruded_ = extruded_;
 }
 
 template <class Real>
@@ -696,18 +897,22 @@ void InfiniteScreen<Real>::compute_phase(Real* out) {
   const int fl = int(std::floor(f));  // -1 or 0
   const double x = f - fl;            // in [0, 1)
   double wd[6];
+  // Column pointers for output column j's first tap at screen column j + off, clamped ('nearest').
+  auto clamped = [&](int off, int taps) {
+    for (int i = 0; i < n + taps - 1; ++i) pointers_[i] = column(std::clamp(i + off, 0, n - 1));
+  };
   switch (interpolation_) {
     case ShiftInterpolation::linear: {
-      wd[0] = 1.0 - x;
-      wd[1] = x;
-      const Real w[2] = {Real(wd[0]), Real(wd[1])};
-      for (int iy = 0; iy < n; ++iy) interpolate_row<Real, 2>(row(iy), n, fl, w, out + size_t(iy) * n);
+      const Real w[2] = {Real(1.0 - x), Real(x)};
+      clamped(fl, 2);
+      columns_to_rows<Real, 2>(pointers_.data(), w, n, out);
       return;
     }
     case ShiftInterpolation::cubic: {
       cubic_weights(x, wd);
       const Real w[4] = {Real(wd[0]), Real(wd[1]), Real(wd[2]), Real(wd[3])};
-      for (int iy = 0; iy < n; ++iy) interpolate_row<Real, 4>(row(iy), n, fl - 1, w, out + size_t(iy) * n);
+      clamped(fl - 1, 4);
+      columns_to_rows<Real, 4>(pointers_.data(), w, n, out);
       return;
     }
     case ShiftInterpolation::spline5: {
@@ -718,10 +923,10 @@ void InfiniteScreen<Real>::compute_phase(Real* out) {
       for (const double z : kSplinePoles) gain *= (1.0 - z) * (1.0 - 1.0 / z);
       Real w[6];
       for (int t = 0; t < 6; ++t) w[t] = Real(wd[t] * gain);
-      // Output column j samples the padded coordinate j + kSplinePad + f: six knots from
-      // j + kSplinePad + fl - 2.
-      for (int i = 0; i < n + 5; ++i) pointers_[i] = coeffs_.data() + size_t(i + kSplinePad + fl - 2) * n;
-      columns_to_rows(pointers_.data(), w, 6, n, out);
+      // Output column j samples the padded coordinate j + pad + f: six knots from j + pad + fl - 2.
+      const int m = n + 2 * kSplinePad;
+      for (int i = 0; i < n + 5; ++i) pointers_[i] = coefficient_slot((coef_head_ + i + kSplinePad + fl - 2) % m);
+      columns_to_rows<Real, 6>(pointers_.data(), w, n, out);
       return;
     }
   }

@@ -10,11 +10,11 @@
 //     A = C_xz C_zz⁻¹ (n × 3n),   B Bᵀ = C_xx - A C_zx (B lower triangular, n × n),
 //   so that a new column is A z + r0^(-5/6) B r with r ~ N(0, I). (The reference scales B by
 //   sqrt(Cn²) in its rad·m units; here phases are radians at the wavelength of r0.)
-// STATE (per env, small): the screen as a ring of columns stored row-major with every row held
-// twice (row iy = r[0..n) r[0..n)), so that the n logical columns starting at the ring head are
-// contiguous in each row: an extrusion writes 2 values per row, a zero/linear/cubic shift reads
-// contiguous rows. The spline5 prefilter runs on a transposed copy (vectorised over rows) that is
-// cached while no column is extruded.
+// STATE (per env, ~1-2 MB): the screen as a ring of n columns (each column's rows contiguous):
+// an extrusion writes one column, the stencil's columns are contiguous, and every shift is a
+// weighted sum of columns written transposed into the row-major output. spline5 keeps the
+// prefiltered coefficients as a ring of columns too and, after k extrusions, refilters only the
+// columns near both ends that moved by more than the rounding (see update_spline_coefficients).
 //
 // Sub-pixel shift: after moving by `c` metres, round(c/δ) columns have been extruded (round half
 // to even, as numpy) and the remainder s = c - round(c/δ)·δ ∈ [-δ/2, δ/2] is applied by
@@ -79,6 +79,17 @@ class InfiniteScreenModel {
   // Smallest eigenvalue of C_xx - A C_zx before clamping at 0 (diagnostic of conditioning).
   double min_innovation_eigenvalue() const { return min_eig_; }
 
+  // The extrusion kernel's copy of B and A (the same values): row panels of panel_rows<Real>()
+  // rows (zero beyond n), each holding, column after column with its rows contiguous, B's
+  // columns 0 .. min(n, first row + rows) - 1, then A's extra-pixel, column-(n-2) and
+  // column-(n-1) blocks (n columns each).
+  template <class Real>
+  static constexpr int panel_rows() {
+    return sizeof(Real) == 4 ? 24 : 12;
+  }
+  template <class Real>
+  const Real* panel(int p) const;
+
  private:
   Grid grid_;
   double L0_;
@@ -86,7 +97,9 @@ class InfiniteScreenModel {
   // Lays out A, B (double, then float) in storage_ (allocated first if `allocate` and it has not
   // the size) and points the views at them.
   void bind_views(bool allocate);
+  void pack_panels();
   LargeBuffer storage_;
+  std::vector<size_t> panel_offset_d_, panel_offset_f_;  // bytes from the start of storage_
   View<double> A_d_{nullptr, 0, 0}, B_d_{nullptr, 0, 0};
   View<float> A_f_{nullptr, 0, 0}, B_f_{nullptr, 0, 0};
   double min_eig_ = 0;
@@ -135,10 +148,16 @@ class InfiniteScreen {
   const InfiniteScreenModel& model() const { return *model_; }
 
  private:
-  void extrude_one(Rng& rng);
-  // Row iy of the stored screen, logical columns 0..n-1 contiguous.
-  const Real* row(int iy) const { return ring_.data() + size_t(iy) * 2 * n_ + head_; }
+  Real* buf(size_t at) { return state_.as<Real>() + at; }
+  const Real* buf(size_t at) const { return state_.as<Real>() + at; }
+  // Logical column L (0..n-1) of the stored screen, rows contiguous; its ring slot.
+  const Real* column(int L) const { return buf(screen_at_) + size_t((head_ + L) % n_) * n_; }
+  Real* slot(int s) { return buf(screen_at_) + size_t(s) * n_; }
+  Real* coefficient_slot(int s) { return buf(coef_at_) + size_t(s) * n_; }
+  void load_rows(const Real* rows);
+  void extrude(int k, Rng& rng);
   void update_spline_coefficients();
+  void prefilter_window(int a, int b, int keep_a, int keep_b);
 
   const InfiniteScreenModel* model_;
   const StaticScreenGenerator* generator_;
@@ -146,19 +165,24 @@ class InfiniteScreen {
   double noise_scale_;  // r0^(-5/6)
   ShiftInterpolation interpolation_;
   int n_;
-  int head_ = 0;            // physical slot of logical column 0
+  int panels_ = 0;          // row panels of the model's packed operators
+  int head_ = 0;            // ring slot of logical column 0
   double t_ = 0;
   int64_t extruded_ = 0;    // columns extruded since reset: round(position)
   double shift_px_ = 0;     // position - extruded_, in pixels, within [-0.5, 0.5]
-  bool dirty_ = true;             // out_ is stale
-  bool coeffs_valid_ = false;     // coeffs_ belong to the stored screen
-  AlignedVector<Real> ring_;      // n rows of 2n
-  AlignedVector<Real> out_;       // n×n row-major
-  AlignedVector<Real> coeffs_;    // spline coefficients, column-major: (n + 24) columns of n rows
-  AlignedVector<Real> stencil_;   // 3n
-  AlignedVector<Real> noise_;     // n
-  AlignedVector<Real> innovation_;  // n
-  std::vector<const Real*> pointers_;  // column/row pointer table of the spline path (n + 8)
+  bool dirty_ = true;       // the output is stale
+  // Spline coefficients: a ring of n + 24 columns (logical column L in slot (coef_head_ + L) mod
+  // (n + 24)), valid for the screen after coef_extruded_ extrusions.
+  bool coef_valid_ = false;
+  int coef_head_ = 0;
+  int64_t coef_extruded_ = 0;
+  // One buffer (LargeBuffer: cheap to fault in) for all arrays, at these offsets (in Reals): the
+  // screen (column ring, n×n), the output (row-major n×n), the coefficient ring, a prefilter
+  // window (n + 24 columns), the extrusion's gathered extra pixels, noise and accumulators.
+  LargeBuffer state_;
+  size_t screen_at_ = 0, out_at_ = 0, coef_at_ = 0, window_at_ = 0, gather_at_ = 0, noise_at_ = 0, acc_at_ = 0;
+  std::vector<const Real*> pointers_;  // column pointer tables of the shift kernels and the prefilter
+  std::vector<Real*> out_pointers_;
 };
 
 extern template class InfiniteScreen<float>;
