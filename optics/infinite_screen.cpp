@@ -317,6 +317,8 @@ struct Simd<float> {
   static V load(const float* p) { return _mm256_load_ps(p); }
   static V loadu(const float* p) { return _mm256_loadu_ps(p); }
   static void store(float* p, V v) { _mm256_store_ps(p, v); }
+  static void storeu(float* p, V v) { _mm256_storeu_ps(p, v); }
+  static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
   static V broadcast(const float* p) { return _mm256_broadcast_ss(p); }
   static V set1(float x) { return _mm256_set1_ps(x); }
   static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
@@ -329,6 +331,8 @@ struct Simd<double> {
   static V load(const double* p) { return _mm256_load_pd(p); }
   static V loadu(const double* p) { return _mm256_loadu_pd(p); }
   static void store(double* p, V v) { _mm256_store_pd(p, v); }
+  static void storeu(double* p, V v) { _mm256_storeu_pd(p, v); }
+  static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
   static V broadcast(const double* p) { return _mm256_broadcast_sd(p); }
   static V set1(double x) { return _mm256_set1_pd(x); }
   static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
@@ -531,120 +535,171 @@ void cubic_weights(double x, double* w) {
 
 // Poles of the quintic B-spline prefilter (ni_splines.c).
 constexpr double kSplinePoles[2] = {-0.430575347099973791851434783493520110, -0.043096288203264653822712376822550182};
-constexpr int kSplinePad = 12;  // scipy pads 12 px by edge replication for mode 'nearest'
+constexpr int kSplinePad = 12;  // scipy pads 12 px by edge replication for mode 'nearest' (= InfiniteScreen::kPad)
 
-// The quintic B-spline prefilter of m columns of `rows` values (scipy's ni_splines.c: per pole a
-// causal and an anti-causal first-order pass, mirror initialisation at both row ends), from the
-// input columns in[i] to the output columns out[i] (which may point into work; in may not),
-// through `work` (m contiguous columns). The loops run over rows, so they vectorise; the
-// arithmetic is the in-place algorithm's, term for term. exact_start = false replaces the causal
-// initialisation at column 0 by the plain value there (for a window whose first columns are
-// discarded: the error decays as 0.43^i).
+// The quintic B-spline prefilter (scipy's ni_splines.c) on a window of w consecutive columns of a
+// padded row of m columns, each column `rows` values (the loops run over rows, so they vectorise):
+//   u1 = causal(z1, in), v1 = anticausal(z1, u1), u2 = causal(z2, v1), c = anticausal(z2, u2),
+// all four kept (column pointer tables of w entries) so that a later window can continue from
+// them. Each causal pass starts with scipy's mirror initialisation when the window begins the
+// row (left_u == null; in then has at least min(m, 56) entries: the initialisation reads up to
+// |z|^i > 1e-20), or continues from the stored state before the window: u[0] = in[0] + z·left_u.
+// Each anti-causal pass starts with scipy's mirror initialisation when the window ends the row
+// (right_v == null), or continues from the stored state after it: v[w-1] = z·(right_v - u[w-1]).
+// full: the window is the whole row (the z^(m-1) terms of the initialisation are kept; they are
+// below 1e-40 for every row the windows are used on).
 template <class Real>
-void spline5_prefilter(const Real* const* in, Real* const* out, Real* work, int m, int rows, bool exact_start) {
-  auto wcol = [&](int c) { return work + size_t(c) * rows; };
-  for (int pole = 0; pole < 2; ++pole) {
-    const double zd = kSplinePoles[pole];
-    const Real z = Real(zd);
-    auto src = [&](int c) -> const Real* { return pole == 0 ? in[c] : wcol(c); };
-    auto dst = [&](int c) -> Real* { return pole == 0 ? wcol(c) : out[c]; };  // of the anti-causal pass
-    // Causal initialisation (_init_causal_mirror): c0 = (c0 + z^(m-1) c_{m-1} +
-    // Σ_{i=1}^{m-2} z^i (c_i + z^(m-1) c_{m-1-i})) / (1 - z^(2(m-1))). Terms below 1e-20 are dropped.
-    // (Summed per row block below, the running value in registers.)
-    const double zn1 = std::pow(zd, m - 1);
-    const Real zn1r = Real(zn1);
-    const Real norm = Real(1.0 / (1.0 - zn1 * zn1));
-    int init_terms = 0;  // i = 1 .. init_terms
-    for (double zi = zd; init_terms + 1 < m - 1 && std::abs(zi) > 1e-20; zi *= zd) ++init_terms;
-    Real zpow[64];
-    {
-      double zi = zd;
-      for (int i = 1; i <= init_terms && i < 64; ++i, zi *= zd) zpow[i] = Real(zi);
-    }
-    if (init_terms >= 64) init_terms = 63;  // |z|^63 < 1e-20 for both poles: never reached
-    // Causal pass, then anti-causal initialisation (_init_anticausal_mirror) and pass. In blocks of
-    // kBlock rows whose running value stays in registers (the loads of c[i-1] would otherwise
-    // dominate), wide enough to hide the FMA latency of the recursion.
-    constexpr int kBlock = 64 / sizeof(Real) * 4;  // 4 cache lines = 8 AVX vectors
-    const Real k = Real(zd / (zd * zd - 1.0));
-    // One block of B rows from row b0, its running value in registers.
-    auto block = [&](auto rows_tag, int b0) {
-      constexpr int B = decltype(rows_tag)::value;
-      using Block = Eigen::Array<Real, B, 1>;
-      using BlockMap = Eigen::Map<Block, Eigen::Unaligned>;
-      using ConstBlockMap = Eigen::Map<const Block, Eigen::Unaligned>;
-      Block run = ConstBlockMap(src(0) + b0);
-      if (exact_start) {
-        run += zn1r * ConstBlockMap(src(m - 1) + b0);
-        for (int i = 1; i <= init_terms; ++i)
-          run += zpow[i] * (ConstBlockMap(src(i) + b0) + zn1r * ConstBlockMap(src(m - 1 - i) + b0));
-        run *= norm;
-      }
-      BlockMap(wcol(0) + b0) = run;
-      for (int i = 1; i < m; ++i) {
-        run = ConstBlockMap(src(i) + b0) + z * run;
-        BlockMap(wcol(i) + b0) = run;
-      }
-      // run = c[m-1] (causal); c[m-1] = (z c[m-2] + c[m-1]) k.
-      run = (z * BlockMap(wcol(m - 2) + b0) + run) * k;
-      BlockMap(dst(m - 1) + b0) = run;
-      for (int i = m - 2; i >= 0; --i) {
-        run = z * (run - BlockMap(wcol(i) + b0));
-        BlockMap(dst(i) + b0) = run;
-      }
-    };
-    for (int b0 = 0; b0 < rows;) {
-      if (rows - b0 >= kBlock) {
-        block(std::integral_constant<int, kBlock>(), b0);
-        b0 += kBlock;
-      } else if (rows - b0 >= kBlock / 2) {
-        block(std::integral_constant<int, kBlock / 2>(), b0);
-        b0 += kBlock / 2;
-      } else if (rows - b0 >= kBlock / 4) {
-        block(std::integral_constant<int, kBlock / 4>(), b0);
-        b0 += kBlock / 4;
-      } else if (rows - b0 >= kBlock / 8) {
-        block(std::integral_constant<int, kBlock / 8>(), b0);
-        b0 += kBlock / 8;
-      } else {
-        const int w = rows - b0;
-        {
-          Real* c0 = wcol(0) + b0;
-          const Real* s0 = src(0) + b0;
-          for (int l = 0; l < w; ++l) c0[l] = s0[l];
-          if (exact_start) {
-            const Real* cl = src(m - 1) + b0;
-            for (int l = 0; l < w; ++l) c0[l] += zn1r * cl[l];
-            for (int i = 1; i <= init_terms; ++i) {
-              const Real* ci = src(i) + b0;
-              const Real* cm = src(m - 1 - i) + b0;
-              for (int l = 0; l < w; ++l) c0[l] += zpow[i] * (ci[l] + zn1r * cm[l]);
-            }
-            for (int l = 0; l < w; ++l) c0[l] *= norm;
-          }
-        }
-        for (int i = 1; i < m; ++i) {
-          Real* ci = wcol(i) + b0;
-          const Real* si = src(i) + b0;
-          const Real* cp = wcol(i - 1) + b0;
-          for (int l = 0; l < w; ++l) ci[l] = si[l] + z * cp[l];
-        }
-        {
-          Real* cl2 = dst(m - 1) + b0;
-          const Real* cl = wcol(m - 1) + b0;
-          const Real* cp = wcol(m - 2) + b0;
-          for (int l = 0; l < w; ++l) cl2[l] = (z * cp[l] + cl[l]) * k;
-        }
-        for (int i = m - 2; i >= 0; --i) {
-          Real* di = dst(i) + b0;
-          const Real* ci = wcol(i) + b0;
-          const Real* dn = dst(i + 1) + b0;
-          for (int l = 0; l < w; ++l) di[l] = z * (dn[l] - ci[l]);
-        }
-        b0 = rows;
-      }
+struct FilterWindow {
+  int w, m, rows;
+  bool full;
+  const Real* const* in;
+  Real* const* u1;
+  Real* const* v1;
+  Real* const* u2;
+  Real* const* c;
+  const Real* left_u1 = nullptr;
+  const Real* left_u2 = nullptr;
+  const Real* right_v1 = nullptr;
+  const Real* right_c = nullptr;
+};
+
+// Constants of one pole for a row of m columns.
+struct PoleConstants {
+  double z, zn1;   // z, z^(m-1)
+  double norm;     // 1 / (1 - z^(2(m-1)))
+  double k;        // z / (z² - 1): the anti-causal mirror initialisation
+  int init_terms;  // i = 1 .. init_terms in the causal initialisation
+  double zpow[64];
+  PoleConstants(double zd, int m) : z(zd), zn1(std::pow(zd, m - 1)), norm(1.0 / (1.0 - zn1 * zn1)), k(zd / (zd * zd - 1.0)) {
+    init_terms = 0;
+    double zi = zd;
+    while (init_terms + 1 < m - 1 && std::abs(zi) > 1e-20 && init_terms < 63) {
+      zpow[++init_terms] = zi;
+      zi *= zd;
     }
   }
+};
+
+// Row r of the window (the scalar form of filter_rows, for rows that do not fill a vector).
+template <class Real>
+void filter_row_scalar(const FilterWindow<Real>& f, const PoleConstants (&pc)[2], int r) {
+  const int w = f.w, m = f.m;
+  for (int pole = 0; pole < 2; ++pole) {
+    const PoleConstants& P = pc[pole];
+    const Real* const* src = pole == 0 ? f.in : f.v1;
+    Real* const* cau = pole == 0 ? f.u1 : f.u2;
+    Real* const* anti = pole == 0 ? f.v1 : f.c;
+    const Real* left = pole == 0 ? f.left_u1 : f.left_u2;
+    const Real* right = pole == 0 ? f.right_v1 : f.right_c;
+    const Real z = Real(P.z);
+    Real x = src[0][r];
+    if (left) {
+      x = std::fma(z, left[r], x);
+    } else {
+      const Real zn1 = Real(P.zn1);
+      if (f.full) x = std::fma(zn1, src[m - 1][r], x);
+      for (int i = 1; i <= P.init_terms; ++i) {
+        Real t = src[i][r];
+        if (f.full) t = std::fma(zn1, src[m - 1 - i][r], t);
+        x = std::fma(Real(P.zpow[i]), t, x);
+      }
+      if (f.full) x *= Real(P.norm);
+    }
+    cau[0][r] = x;
+    for (int i = 1; i < w; ++i) cau[i][r] = x = std::fma(z, x, src[i][r]);
+    x = right ? z * (right[r] - x) : std::fma(z, cau[w - 2][r], x) * Real(P.k);
+    anti[w - 1][r] = x;
+    for (int i = w - 2; i >= 0; --i) anti[i][r] = x = z * (x - cau[i][r]);
+  }
+}
+
+#if defined(__AVX__) && defined(__FMA__)
+// Rows [r0, r0 + NV·W) of the window, NV vectors of W values, the running values in registers
+// (NV = 8: enough independent chains to hide the FMA latency of the recursions).
+template <class Real, int NV>
+void filter_rows(const FilterWindow<Real>& f, const PoleConstants (&pc)[2], int r0) {
+  using S = Simd<Real>;
+  using V = typename S::V;
+  constexpr int W = S::kWidth;
+  const int w = f.w, m = f.m;
+  V run[NV], t[NV], u[NV];
+  auto load = [&](const Real* col, V* dst) {
+    for (int v = 0; v < NV; ++v) dst[v] = S::loadu(col + r0 + v * W);
+  };
+  auto store = [&](Real* col) {
+    for (int v = 0; v < NV; ++v) S::storeu(col + r0 + v * W, run[v]);
+  };
+  for (int pole = 0; pole < 2; ++pole) {
+    const PoleConstants& P = pc[pole];
+    const Real* const* src = pole == 0 ? f.in : f.v1;
+    Real* const* cau = pole == 0 ? f.u1 : f.u2;
+    Real* const* anti = pole == 0 ? f.v1 : f.c;
+    const Real* left = pole == 0 ? f.left_u1 : f.left_u2;
+    const Real* right = pole == 0 ? f.right_v1 : f.right_c;
+    const V z = S::set1(Real(P.z));
+    load(src[0], run);
+    if (left) {
+      load(left, t);
+      for (int v = 0; v < NV; ++v) run[v] = S::fma(z, t[v], run[v]);
+    } else {
+      const V zn1 = S::set1(Real(P.zn1));
+      if (f.full) {
+        load(src[m - 1], t);
+        for (int v = 0; v < NV; ++v) run[v] = S::fma(zn1, t[v], run[v]);
+      }
+      for (int i = 1; i <= P.init_terms; ++i) {
+        const V zi = S::set1(Real(P.zpow[i]));
+        load(src[i], t);
+        if (f.full) {
+          load(src[m - 1 - i], u);
+          for (int v = 0; v < NV; ++v) t[v] = S::fma(zn1, u[v], t[v]);
+        }
+        for (int v = 0; v < NV; ++v) run[v] = S::fma(zi, t[v], run[v]);
+      }
+      if (f.full) {
+        const V norm = S::set1(Real(P.norm));
+        for (int v = 0; v < NV; ++v) run[v] = S::mul(run[v], norm);
+      }
+    }
+    store(cau[0]);
+    for (int i = 1; i < w; ++i) {
+      load(src[i], t);
+      for (int v = 0; v < NV; ++v) run[v] = S::fma(z, run[v], t[v]);
+      store(cau[i]);
+    }
+    if (right) {
+      load(right, t);
+      for (int v = 0; v < NV; ++v) run[v] = S::mul(z, S::sub(t[v], run[v]));
+    } else {  // c[w-1] = (z c[w-2] + c[w-1]) k
+      const V k = S::set1(Real(P.k));
+      load(cau[w - 2], t);
+      for (int v = 0; v < NV; ++v) run[v] = S::mul(S::fma(z, t[v], run[v]), k);
+    }
+    store(anti[w - 1]);
+    for (int i = w - 2; i >= 0; --i) {
+      load(cau[i], t);
+      for (int v = 0; v < NV; ++v) run[v] = S::mul(z, S::sub(run[v], t[v]));
+      store(anti[i]);
+    }
+  }
+}
+#endif
+
+template <class Real>
+void spline5_filter(const FilterWindow<Real>& f) {
+  const PoleConstants pc[2] = {PoleConstants(kSplinePoles[0], f.m), PoleConstants(kSplinePoles[1], f.m)};
+#if defined(__AVX__) && defined(__FMA__)
+  constexpr int W = Simd<Real>::kWidth;
+#else
+  constexpr int W = 1;
+#endif
+  int r0 = 0;
+#if defined(__AVX__) && defined(__FMA__)
+  for (; r0 + 8 * W <= f.rows; r0 += 8 * W) filter_rows<Real, 8>(f, pc, r0);
+  for (; r0 + 4 * W <= f.rows; r0 += 4 * W) filter_rows<Real, 4>(f, pc, r0);
+  for (; r0 + W <= f.rows; r0 += W) filter_rows<Real, 1>(f, pc, r0);
+#endif
+  for (; r0 < f.rows; ++r0) filter_row_scalar(f, pc, r0);  // rows that do not fill a vector
 }
 
 }  // namespace
@@ -688,16 +743,15 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
   const size_t nn = size_t(n) * n;
   screen_at_ = place(nn);
   out_at_ = place(nn);
-  coef_at_ = place(size_t(m) * n);
-  window_at_ = place(size_t(m) * n);
+  coef_at_ = place(4 * size_t(m) * n);  // rings: coefficients, u1, v1, u2
   gather_at_ = place(3 * size_t(n));
   noise_at_ = place(3 * size_t(n));
   acc_at_ = place(3 * size_t(panels_) * R);
   state_ = LargeBuffer(total);
   std::memset(buf(screen_at_), 0, sizeof(Real) * nn);  // a flat screen
   std::memset(buf(out_at_), 0, sizeof(Real) * nn);
-  pointers_.assign(m + 8, nullptr);
-  out_pointers_.assign(m, nullptr);
+  pointers_.assign(m + 64, nullptr);
+  stage_pointers_.assign(4 * size_t(m), nullptr);
   dirty_ = false;  // flat screen, flat output
 }
 
@@ -847,40 +901,57 @@ void InfiniteScreen<Real>::stored_screen(Real* out) const {
 }
 
 template <class Real>
-void InfiniteScreen<Real>::prefilter_window(int a, int b, int keep_a, int keep_b) {
-  // Input of logical coefficient column L: screen column clamp(L - pad) (scipy's 'edge' padding).
-  // The kept columns go straight to their ring slots, the others stay in the window scratch.
-  const int n = n_, m = n + 2 * kSplinePad, w = b - a;
-  Real* work = buf(window_at_);
+void InfiniteScreen<Real>::filter_window(int a, int w) {
+  // Logical coefficient columns [a, a + w). Input of column L: screen column clamp(L - pad)
+  // (scipy's 'edge' padding); the four stages go to their rings.
+  const int n = n_, m = n + 2 * kSplinePad;
+  const bool starts = a == 0, ends = a + w == m;
+  const int inputs = starts ? std::max(w, std::min(m, 56)) : w;  // the mirror initialisation reads ahead
   const Real** in = pointers_.data();
-  for (int L = a; L < b; ++L) in[L - a] = column(std::clamp(L - kSplinePad, 0, n - 1));
-  std::vector<Real*>& out = out_pointers_;
-  for (int L = a; L < b; ++L)
-    out[L - a] = L >= keep_a && L < keep_b ? coefficient_slot((coef_head_ + L) % m) : work + size_t(L - a) * n;
-  spline5_prefilter<Real>(in, out.data(), work, w, n, /*exact_start=*/a == 0);
+  for (int i = 0; i < inputs; ++i) in[i] = column(std::clamp(a + i - kSplinePad, 0, n - 1));
+  Real** c = stage_pointers_.data();
+  Real** u1 = c + m;
+  Real** v1 = u1 + m;
+  Real** u2 = v1 + m;
+  for (int i = 0; i < w; ++i) {
+    const int sl = (coef_head_ + a + i) % m;
+    c[i] = ring(0, sl), u1[i] = ring(1, sl), v1[i] = ring(2, sl), u2[i] = ring(3, sl);
+  }
+  FilterWindow<Real> f{w, m, n, starts && ends, in, u1, v1, u2, c};
+  if (!starts) {
+    const int sl = (coef_head_ + a - 1) % m;
+    f.left_u1 = ring(1, sl);
+    f.left_u2 = ring(3, sl);
+  }
+  if (!ends) {
+    const int sl = (coef_head_ + a + w) % m;
+    f.right_v1 = ring(2, sl);
+    f.right_c = ring(0, sl);
+  }
+  spline5_filter(f);
 }
 
 template <class Real>
 void InfiniteScreen<Real>::update_spline_coefficients() {
   // The coefficients of logical column L (padded row position L) live in ring slot
-  // (coef_head_ + L) mod m. After k more extrusions the old columns moved by k: only the first
-  // pad + K and the last pad + k + K columns differ by more than the rounding (K = kSplineReach:
-  // the prefilter's impulse response decays as 0.43^|i|), and those are recomputed on windows
-  // K columns wider than kept; the window's inner end is approximate, its error decays over
-  // those K columns. Otherwise (a new screen, or many columns) the whole row is filtered, which
-  // is exactly scipy's algorithm.
+  // (coef_head_ + L) mod m, with the three intermediate passes u1, v1, u2 of the filter. After k
+  // more extrusions the old columns moved by k: only the first pad + K and the last pad + k + K
+  // columns differ by more than the rounding (K = kSplineReach: a change of the input decays as
+  // 0.43^distance through every pass), and those two windows are refiltered, each starting from
+  // the stored passes at its inner end. Otherwise (a new screen, or many columns) the whole row
+  // is filtered: exactly scipy's algorithm.
   const int n = n_, m = n + 2 * kSplinePad;
   constexpr int K = kSplineReach<Real>;
   const int64_t k = extruded_ - coef_extruded_;
   if (coef_valid_ && k == 0) return;
   const int64_t keep_right = kSplinePad + k + K, keep_left = kSplinePad + K;
-  if (!coef_valid_ || keep_right + keep_left + 2 * K >= m) {
+  if (!coef_valid_ || keep_left + keep_right >= m) {
     coef_head_ = 0;
-    prefilter_window(0, m, 0, m);
+    filter_window(0, m);
   } else {
     coef_head_ = int((coef_head_ + k) % m);
-    prefilter_window(int(m - keep_right - K), m, int(m - keep_right), m);
-    prefilter_window(0, int(keep_left + K), 0, int(keep_left));
+    filter_window(int(m - keep_right), int(keep_right));
+    filter_window(0, int(keep_left));
   }
   coef_valid_ = true;
   coef_extruded_ = extruded_;

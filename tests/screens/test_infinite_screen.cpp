@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -299,6 +300,53 @@ TEST(ShiftInterpolation, Spline5MatchesAnIndependentDenseSolve) {
     double worst = 0;
     for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, std::abs(p[i] - ref[i]));
     EXPECT_LT(worst, 1e-12 * scale) << "f = " << shifts[k];
+  }
+}
+
+// While the screen moves, spline5 refilters only both ends of its coefficient rows (the rest moved
+// with the content). After hundreds of such updates the shifted phase must still be the dense
+// solve's on the stored screen, and equal (to rounding) the one filtered from scratch.
+template <class Real>
+void check_incremental_spline(double step_px, int steps) {
+  const ScreenSetup& s = screen_setup();
+  const int n = 240;
+  InfiniteScreen<Real> moving(s.model, s.gen, 0.0631542, ShiftInterpolation::spline5);
+  Rng rng(21);
+  moving.reset(rng);
+  for (int k = 0; k < steps; ++k) {
+    moving.advance(step_px * s.grid.delta, rng);
+    (void)moving.phase();  // the coefficients follow step by step
+  }
+  ASSERT_GT(moving.subpixel_shift(), 0.1);
+  std::vector<Real> stored(size_t(n) * n);
+  moving.stored_screen(stored.data());
+  std::vector<double> stored_d(stored.begin(), stored.end());
+  double scale = 0;
+  for (double v : stored_d) scale = std::max(scale, std::abs(v));
+  // From scratch: the same stored screen, shifted by the same remainder.
+  InfiniteScreen<Real> fresh(s.model, s.gen, 0.0631542, stored_d.data(), ShiftInterpolation::spline5);
+  Rng unused(0);
+  const double f = moving.subpixel_shift();
+  fresh.advance(f * s.grid.delta, unused);
+  const std::vector<double> ref = reference_spline_shift(stored_d, n, f);
+  const Real* p = moving.phase();
+  double worst_ref = 0, worst_fresh = 0;
+  for (size_t i = 0; i < ref.size(); ++i) worst_ref = std::max(worst_ref, std::abs(double(p[i]) - ref[i]));
+  ASSERT_NEAR(fresh.subpixel_shift(), f, 1e-12);
+  ASSERT_EQ(fresh.extruded_columns(), 0);
+  const Real* q = fresh.phase();
+  for (size_t i = 0; i < ref.size(); ++i) worst_fresh = std::max(worst_fresh, std::abs(double(p[i]) - double(q[i])));
+  // Double: the dense solve's 1e-12. Float: the coefficients carry float rounding (~1e-7).
+  std::printf("  spline5 after %d steps of %.2f px (%s): vs dense solve %.2e, vs from scratch %.2e (of %.2f)\n", steps,
+              step_px, sizeof(Real) == 8 ? "double" : "float", worst_ref, worst_fresh, scale);
+  EXPECT_LT(worst_ref, (sizeof(Real) == 8 ? 1e-12 : 2e-6) * scale) << "step " << step_px;
+  EXPECT_LT(worst_fresh, (sizeof(Real) == 8 ? 1e-13 : 2e-6) * scale) << "step " << step_px;
+}
+
+TEST(ShiftInterpolation, Spline5StaysExactWhileTheScreenMoves) {
+  for (double step : {0.24, 2.4, 7.3}) {
+    check_incremental_spline<double>(step, 401);  // remainders 0.24, 0.4, 0.3 px
+    check_incremental_spline<float>(step, 401);
   }
 }
 
