@@ -3,6 +3,7 @@
 // and whole env steps at 5 / 50 / 500 m/s with Δt = 1e-4 s (0.24 / 2.4 / 24 px per step).
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <vector>
 
 #include "optics/infinite_screen.hpp"
@@ -64,6 +65,28 @@ void BM_StaticScreenPair(benchmark::State& state) {
 }
 BENCHMARK(BM_StaticScreenPair<double>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StaticScreenPair<float>)->Unit(benchmark::kMillisecond);
+
+// An extra env's screen: a new InfiniteScreen and its first reset (allocates its state and draws
+// the initial screen), kept alive as a vector env keeps its envs. The first touch of fresh memory
+// is part of the figure (on this project's VMs: ~0.1 ms per 2 MiB huge page of recycled memory,
+// several ms for memory the guest has not used since boot).
+template <class Real>
+void BM_NewScreenAndReset(benchmark::State& state) {
+  std::vector<std::unique_ptr<InfiniteScreen<Real>>> screens;
+  Rng rng(5);
+  (void)model(), (void)generator();  // built outside the timing
+  {
+    InfiniteScreen<Real> warm(model(), generator(), kR0);
+    warm.reset(rng);  // the generator's per-thread scratch
+  }
+  for (auto _ : state) {
+    screens.push_back(std::make_unique<InfiniteScreen<Real>>(model(), generator(), kR0));
+    screens.back()->reset(rng);
+    benchmark::DoNotOptimize(screens.back()->phase());
+  }
+}
+BENCHMARK(BM_NewScreenAndReset<float>)->Unit(benchmark::kMicrosecond)->Iterations(50);
+BENCHMARK(BM_NewScreenAndReset<double>)->Unit(benchmark::kMicrosecond)->Iterations(50);
 
 // One extruded column: advance by exactly δ (the phase itself is not requested).
 template <class Real>

@@ -730,7 +730,7 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
     throw InputError("InfiniteScreen: the model's L0 (" + std::to_string(model.L0()) + ") differs from the generator's (" +
                      std::to_string(generator.L0()) + ")");
   noise_scale_ = std::pow(r0, -5.0 / 6.0);
-  const int n = n_, m = n + 2 * kSplinePad;
+  const int n = n_;
   constexpr int R = InfiniteScreenModel::panel_rows<Real>();
   panels_ = (n + R - 1) / R;
   // One buffer for the state, each array at a 64-byte boundary.
@@ -743,15 +743,14 @@ InfiniteScreen<Real>::InfiniteScreen(const InfiniteScreenModel& model, const Sta
   const size_t nn = size_t(n) * n;
   screen_at_ = place(nn);
   out_at_ = place(nn);
-  coef_at_ = place(4 * size_t(m) * n);  // rings: coefficients, u1, v1, u2
   gather_at_ = place(3 * size_t(n));
   noise_at_ = place(3 * size_t(n));
   acc_at_ = place(3 * size_t(panels_) * R);
   state_ = LargeBuffer(total);
   std::memset(buf(screen_at_), 0, sizeof(Real) * nn);  // a flat screen
   std::memset(buf(out_at_), 0, sizeof(Real) * nn);
-  pointers_.assign(m + 64, nullptr);
-  stage_pointers_.assign(4 * size_t(m), nullptr);
+  pointers_.assign(n + 2 * kSplinePad + 64, nullptr);
+  stage_pointers_.assign(4 * size_t(n + 2 * kSplinePad), nullptr);
   dirty_ = false;  // flat screen, flat output
 }
 
@@ -821,13 +820,25 @@ void InfiniteScreen<Real>::extrude(int k, Rng& rng) {
     const int bcols = std::min(n, p * R + R);
     return model_->template panel<Real>(p) + size_t(bcols + block * n) * R;
   };
-  for (int p = 0; p < panels_; ++p) {
-    const int bcols = std::min(n, p * R + R);
-    Real* const a[3] = {y[0] + size_t(p) * R, y[1] + size_t(p) * R, y[2] + size_t(p) * R};
-    panel_fma_q<Real>(model_->template panel<Real>(p), bcols, k, rs, a);
-    panel_fma_q<Real>(a_block(p, 0), n, k, es, a);
-    const Real* v[2] = {c2, c1};
-    panel_fma_q<Real>(a_block(p, 1), n, std::min(k, 2), v, a);
+  if (k == 1) {
+    // One vector per block: B panel by panel, then A3 and A2 three panels at a time (enough
+    // independent chains to hide the FMA latency).
+    for (int p = 0; p < panels_; ++p) {
+      Real* const a[1] = {y[0] + size_t(p) * R};
+      panel_fma_q<Real>(model_->template panel<Real>(p), std::min(n, p * R + R), 1, rs, a);
+    }
+    all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 0); }, es[0], y[0]);
+    all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 1); }, c2, y[0]);
+  } else {
+    // 2-3 vectors per block: panel by panel, its B, A3 and A2 read as one stream.
+    for (int p = 0; p < panels_; ++p) {
+      const int bcols = std::min(n, p * R + R);
+      Real* const a[3] = {y[0] + size_t(p) * R, y[1] + size_t(p) * R, y[2] + size_t(p) * R};
+      panel_fma_q<Real>(model_->template panel<Real>(p), bcols, k, rs, a);
+      panel_fma_q<Real>(a_block(p, 0), n, k, es, a);
+      const Real* v[2] = {c2, c1};
+      panel_fma_q<Real>(a_block(p, 1), n, 2, v, a);
+    }
   }
   all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, c1, y[0]);
   if (k >= 2) {
@@ -900,50 +911,76 @@ void InfiniteScreen<Real>::stored_screen(Real* out) const {
   columns_to_rows<Real, 1>(cols.data(), &one, n_, out);
 }
 
+namespace {
+// Per-thread scratch for a window's causal passes (u1, then u2 over the same columns).
+template <class Real>
+Real* filter_scratch(size_t count) {
+  thread_local LargeBuffer buffer;
+  if (buffer.bytes() < count * sizeof(Real)) buffer = LargeBuffer(count * sizeof(Real));
+  return buffer.as<Real>();
+}
+}  // namespace
+
 template <class Real>
 void InfiniteScreen<Real>::filter_window(int a, int w) {
   // Logical coefficient columns [a, a + w). Input of column L: screen column clamp(L - pad)
-  // (scipy's 'edge' padding); the four stages go to their rings.
+  // (scipy's 'edge' padding). The coefficients c and the first pole's anti-causal pass v1 go to
+  // their rings; the causal passes u1, u2 to scratch, except at the column the next right window
+  // continues from (saved_column_), which is kept.
   const int n = n_, m = n + 2 * kSplinePad;
   const bool starts = a == 0, ends = a + w == m;
   const int inputs = starts ? std::max(w, std::min(m, 56)) : w;  // the mirror initialisation reads ahead
   const Real** in = pointers_.data();
   for (int i = 0; i < inputs; ++i) in[i] = column(std::clamp(a + i - kSplinePad, 0, n - 1));
+  Real* scratch = filter_scratch<Real>(size_t(w) * n);
   Real** c = stage_pointers_.data();
   Real** u1 = c + m;
   Real** v1 = u1 + m;
   Real** u2 = v1 + m;
+  const int keep = saved_column();
   for (int i = 0; i < w; ++i) {
     const int sl = (coef_head_ + a + i) % m;
-    c[i] = ring(0, sl), u1[i] = ring(1, sl), v1[i] = ring(2, sl), u2[i] = ring(3, sl);
+    c[i] = ring(0, sl), v1[i] = ring(1, sl);
+    u1[i] = a + i == keep ? saved(0) : scratch + size_t(i) * n;
+    u2[i] = a + i == keep ? saved(1) : scratch + size_t(i) * n;
   }
   FilterWindow<Real> f{w, m, n, starts && ends, in, u1, v1, u2, c};
-  if (!starts) {
-    const int sl = (coef_head_ + a - 1) % m;
-    f.left_u1 = ring(1, sl);
-    f.left_u2 = ring(3, sl);
+  if (!starts) {  // the previous update kept u1, u2 at this window's column a - 1
+    f.left_u1 = saved(0);
+    f.left_u2 = saved(1);
   }
   if (!ends) {
     const int sl = (coef_head_ + a + w) % m;
-    f.right_v1 = ring(2, sl);
+    f.right_v1 = ring(1, sl);
     f.right_c = ring(0, sl);
   }
   spline5_filter(f);
 }
 
 template <class Real>
+int InfiniteScreen<Real>::saved_column() const {
+  return n_ + kSplinePad - 1 - kSplineReach<Real>;  // m - pad - 1 - K
+}
+
+template <class Real>
 void InfiniteScreen<Real>::update_spline_coefficients() {
   // The coefficients of logical column L (padded row position L) live in ring slot
-  // (coef_head_ + L) mod m, with the three intermediate passes u1, v1, u2 of the filter. After k
-  // more extrusions the old columns moved by k: only the first pad + K and the last pad + k + K
-  // columns differ by more than the rounding (K = kSplineReach: a change of the input decays as
-  // 0.43^distance through every pass), and those two windows are refiltered, each starting from
-  // the stored passes at its inner end. Otherwise (a new screen, or many columns) the whole row
-  // is filtered: exactly scipy's algorithm.
+  // (coef_head_ + L) mod m, with the first pole's anti-causal pass v1. After k more extrusions the
+  // old columns moved by k: only the first pad + K and the last pad + k + K columns differ by
+  // more than the rounding (K = kSplineReach: a change of the input decays as 0.43^distance
+  // through every pass), and those two windows are refiltered, each continuing the filter's
+  // passes from its inner end: the right one from the causal passes u1, u2 kept at logical column
+  // m - pad - 1 - K (which is its column a - 1 now), the left one from the rings' v1 and c.
+  // Otherwise (a new screen, or many columns) the whole row is filtered: exactly scipy's
+  // algorithm.
   const int n = n_, m = n + 2 * kSplinePad;
   constexpr int K = kSplineReach<Real>;
   const int64_t k = extruded_ - coef_extruded_;
   if (coef_valid_ && k == 0) return;
+  if (spline_.bytes() == 0) {  // allocated on first use: the other interpolations never need it
+    spline_ = LargeBuffer(sizeof(Real) * (2 * size_t(m) * n + 2 * size_t(n)));
+    coef_valid_ = false;
+  }
   const int64_t keep_right = kSplinePad + k + K, keep_left = kSplinePad + K;
   if (!coef_valid_ || keep_left + keep_right >= m) {
     coef_head_ = 0;

@@ -153,11 +153,13 @@ class InfiniteScreen {
   // Logical column L (0..n-1) of the stored screen, rows contiguous; its ring slot.
   const Real* column(int L) const { return buf(screen_at_) + size_t((head_ + L) % n_) * n_; }
   Real* slot(int s) { return buf(screen_at_) + size_t(s) * n_; }
-  // Ring r (0: coefficients, 1-3: the filter's passes u1, v1, u2), slot s; a ring holds the
-  // padded row's n + 2·kPad columns.
+  // Ring r (0: coefficients, 1: the first pole's anti-causal pass v1), slot s; a ring holds the
+  // padded row's n + 2·kPad columns. saved(0/1): the causal passes u1, u2 at saved_column().
   static constexpr int kPad = 12;  // scipy pads 12 px by edge replication for mode 'nearest'
-  Real* ring(int r, int s) { return buf(coef_at_) + (size_t(r) * (n_ + 2 * kPad) + size_t(s)) * n_; }
+  Real* ring(int r, int s) { return spline_.as<Real>() + (size_t(r) * (n_ + 2 * kPad) + size_t(s)) * n_; }
   Real* coefficient_slot(int s) { return ring(0, s); }
+  Real* saved(int which) { return spline_.as<Real>() + (2 * size_t(n_ + 2 * kPad) + size_t(which)) * n_; }
+  int saved_column() const;
   void load_rows(const Real* rows);
   void extrude(int k, Rng& rng);
   void update_spline_coefficients();
@@ -181,10 +183,11 @@ class InfiniteScreen {
   int coef_head_ = 0;
   int64_t coef_extruded_ = 0;
   // One buffer (LargeBuffer: cheap to fault in) for all arrays, at these offsets (in Reals): the
-  // screen (column ring, n×n), the output (row-major n×n), the four spline rings (n + 24
-  // columns each), the extrusion's gathered extra pixels, noise and accumulators.
-  LargeBuffer state_;
-  size_t screen_at_ = 0, out_at_ = 0, coef_at_ = 0, gather_at_ = 0, noise_at_ = 0, acc_at_ = 0;
+  // screen (column ring, n×n), the output (row-major n×n), the extrusion's gathered extra
+  // pixels, noise and accumulators. spline5's two rings and two kept columns are a second buffer,
+  // allocated on first use.
+  LargeBuffer state_, spline_;
+  size_t screen_at_ = 0, out_at_ = 0, gather_at_ = 0, noise_at_ = 0, acc_at_ = 0;
   std::vector<const Real*> pointers_;  // column pointer tables of the shift kernels and the prefilter
   std::vector<Real*> stage_pointers_;
 };
