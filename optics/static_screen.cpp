@@ -30,49 +30,110 @@ std::mutex& fftw_planner_mutex() {
 namespace {
 constexpr std::size_t kHugePage = std::size_t(2) << 20;
 constexpr std::size_t kHugeFrom = std::size_t(256) << 10;
+constexpr std::size_t kSlot = std::size_t(256) << 10;  // pooled sizes: 1-4 slots
+constexpr int kPoolClasses = 4;
 constexpr std::align_val_t kBufferAlign{64};
+
+// A 2 MiB-aligned anonymous mapping of len bytes (a multiple of 2 MiB) advised MADV_HUGEPAGE, or
+// null.
+void* map_huge(std::size_t len) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  // Map one huge page more than needed, keep the 2 MiB-aligned part, unmap the rest.
+  void* raw = mmap(nullptr, len + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) return nullptr;
+  const uintptr_t r = reinterpret_cast<uintptr_t>(raw);
+  const uintptr_t a = (r + kHugePage - 1) & ~uintptr_t(kHugePage - 1);
+  if (a > r) munmap(raw, a - r);
+  if (r + kHugePage > a) munmap(reinterpret_cast<void*>(a + len), r + kHugePage - a);
+  (void)madvise(reinterpret_cast<void*>(a), len, MADV_HUGEPAGE);  // a hint: failure is harmless
+  return reinterpret_cast<void*>(a);
+#else
+  (void)len;
+  return nullptr;
+#endif
+}
+
+// Buffers of 256 KiB to 1 MiB (many per env: the screen state, spline rings) share huge pages:
+// each page is cut into chunks of one size class (1-4 slots of 256 KiB), and a freed chunk is
+// reused by the next buffer of its class. A huge page costs its first touch once (zeroing 2 MiB;
+// far more on memory the VM's guest has never used), so sharing it cuts that cost per buffer by
+// 2-8x. Pages are kept for the life of the process.
+class HugePagePool {
+ public:
+  static HugePagePool& instance() {
+    static HugePagePool pool;
+    return pool;
+  }
+  void* take(int slots) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<void*>& free = free_[slots - 1];
+    if (free.empty()) {
+      char* page = static_cast<char*>(map_huge(kHugePage));
+      if (!page) return nullptr;
+      const std::size_t chunk = slots * kSlot;
+      for (std::size_t at = (kHugePage / chunk - 1) * chunk;; at -= chunk) {  // lowest address last
+        free.push_back(page + at);
+        if (at == 0) break;
+      }
+    }
+    void* p = free.back();
+    free.pop_back();
+    return p;
+  }
+  void give_back(void* p, int slots) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_[slots - 1].push_back(p);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<void*> free_[kPoolClasses];
+};
 }  // namespace
 
 LargeBuffer::LargeBuffer(std::size_t bytes) : bytes_(bytes) {
   if (bytes == 0) return;
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  if (bytes >= kHugeFrom) {
-    // Map one huge page more than needed, keep the 2 MiB-aligned part, unmap the rest.
+  if (bytes >= kHugeFrom && bytes <= kPoolClasses * kSlot) {
+    const int slots = int((bytes + kSlot - 1) / kSlot);
+    data_ = HugePagePool::instance().take(slots);
+    if (data_) {
+      pool_slots_ = slots;
+      return;
+    }
+  } else if (bytes > kPoolClasses * kSlot) {
     const std::size_t len = (bytes + kHugePage - 1) / kHugePage * kHugePage;
-    void* raw = mmap(nullptr, len + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (raw != MAP_FAILED) {
-      const uintptr_t r = reinterpret_cast<uintptr_t>(raw);
-      const uintptr_t a = (r + kHugePage - 1) & ~uintptr_t(kHugePage - 1);
-      if (a > r) munmap(raw, a - r);
-      if (r + kHugePage > a) munmap(reinterpret_cast<void*>(a + len), r + kHugePage - a);
-      (void)madvise(reinterpret_cast<void*>(a), len, MADV_HUGEPAGE);  // a hint: failure is harmless
-      data_ = reinterpret_cast<void*>(a);
+    data_ = map_huge(len);
+    if (data_) {
       mapped_ = len;
       return;
     }
   }
-#endif
   data_ = ::operator new(bytes, kBufferAlign);
 }
 
 void LargeBuffer::release() {
   if (!data_) return;
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  if (mapped_) {
+  if (pool_slots_) {
+    HugePagePool::instance().give_back(data_, pool_slots_);
+  } else if (mapped_) {
+#if defined(__linux__)
     munmap(data_, mapped_);
-    data_ = nullptr;
-    return;
-  }
 #endif
-  ::operator delete(data_, kBufferAlign);
+  } else {
+    ::operator delete(data_, kBufferAlign);
+  }
   data_ = nullptr;
+  pool_slots_ = 0;
+  mapped_ = 0;
 }
 
 LargeBuffer::~LargeBuffer() { release(); }
 
-LargeBuffer::LargeBuffer(LargeBuffer&& o) noexcept : data_(o.data_), bytes_(o.bytes_), mapped_(o.mapped_) {
+LargeBuffer::LargeBuffer(LargeBuffer&& o) noexcept
+    : data_(o.data_), bytes_(o.bytes_), mapped_(o.mapped_), pool_slots_(o.pool_slots_) {
   o.data_ = nullptr;
   o.bytes_ = o.mapped_ = 0;
+  o.pool_slots_ = 0;
 }
 
 LargeBuffer& LargeBuffer::operator=(LargeBuffer&& o) noexcept {
@@ -81,8 +142,10 @@ LargeBuffer& LargeBuffer::operator=(LargeBuffer&& o) noexcept {
     data_ = o.data_;
     bytes_ = o.bytes_;
     mapped_ = o.mapped_;
+    pool_slots_ = o.pool_slots_;
     o.data_ = nullptr;
     o.bytes_ = o.mapped_ = 0;
+    o.pool_slots_ = 0;
   }
   return *this;
 }
@@ -208,14 +271,18 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
   nq_ = nh;
 
   // Grid 1: zero inside the boundary |f| < b = nh·df/q (which also removes f = 0).
-  high_.assign(size_t(n) * n, 0.0);
+  half_ = n / 2 + 1;
+  weights_ = LargeBuffer(sizeof(double) * (size_t(n) * n + 2 * size_t(n) * half_));
+  double* high = weights_.as<double>();
+  double* half_weights = high + size_t(n) * n;
+  std::memset(high, 0, weights_.bytes());
   auto freq_index = [n](int p) { return p < (n + 1) / 2 ? p : p - n; };
   for (int py = 0; py < n; ++py)
     for (int px = 0; px < n; ++px) {
       const int64_t kx = freq_index(px), ky = freq_index(py);
       const int64_t k2 = kx * kx + ky * ky;
       if (q2 * k2 < int64_t(nh) * nh) continue;
-      high_[size_t(py) * n + px] = std::sqrt(unit.psd(df_ * std::sqrt(double(k2))) * df_ * df_);
+      high[size_t(py) * n + px] = std::sqrt(unit.psd(df_ * std::sqrt(double(k2))) * df_ * df_);
     }
 
   // Grid 2: the quadrant of |f| < b without f = 0, each weighted for its sign images.
@@ -232,18 +299,16 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
   // that are their own mirror (px = 0, and px = n/2 for even n) the pair is (py, px) with
   // (n-py, px): the entry with py < n-py is drawn, its mirror set to the conjugate, and an entry
   // that is its own mirror is real.
-  half_ = n / 2 + 1;
-  half_weights_.assign(2 * size_t(n) * half_, 0.0);
   for (int py = 0; py < n; ++py)
     for (int px = 0; px < half_; ++px) {
-      const double a = high_[size_t(py) * n + px];
+      const double a = high[size_t(py) * n + px];
       const size_t i = size_t(py) * half_ + px;
       const bool column_self = (n - px) % n == px;
       const int my = (n - py) % n;
       if (!column_self || py < my) {
-        half_weights_[2 * i] = half_weights_[2 * i + 1] = a * M_SQRT1_2;
+        half_weights[2 * i] = half_weights[2 * i + 1] = a * M_SQRT1_2;
       } else if (py == my) {
-        half_weights_[2 * i] = a;
+        half_weights[2 * i] = a;
       } else {
         mirrored_.push_back(int(i));
         mirrored_.push_back(int(size_t(my) * half_ + px));
@@ -256,16 +321,20 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
   // pivoting makes every entry of the discarded rows at most |R_rr| in size, so the discarded
   // part is at the rounding level of E's entries (|E| <= 1); rank_residual_ records it.
   {
-    Eigen::MatrixXd E(n, 2 * nq_);
+    LargeBuffer e_storage(sizeof(double) * size_t(n) * 2 * nq_);
+    Eigen::Map<Eigen::MatrixXd> E(e_storage.as<double>(), n, 2 * nq_);
     for (int j = 0; j < n; ++j)
       for (int q = 0; q < nq_; ++q) {
         const double arg = 2.0 * M_PI * q * df2 * grid.coord(j);
         E(j, q) = std::cos(arg);
         E(j, nq_ + q) = std::sin(arg);
       }
-    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(E);
-    const Eigen::MatrixXd R = qr.matrixR().triangularView<Eigen::Upper>();
-    const int kmax = int(R.rows());
+    LargeBuffer qr_storage(e_storage.bytes());  // the QR works in place on a copy of E
+    Eigen::Map<Eigen::MatrixXd> QR(qr_storage.as<double>(), n, 2 * nq_);
+    QR = E;
+    Eigen::ColPivHouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(QR);
+    const auto& R = qr.matrixR();  // upper triangle (the rest holds the reflectors)
+    const int kmax = int(std::min(R.rows(), R.cols()));
     rank_ = kmax;
     for (int r = 1; r < kmax; ++r)
       if (std::abs(R(r, r)) <= 0x1p-48 * std::abs(R(0, 0))) {
@@ -273,7 +342,8 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
         break;
       }
     x_d_ = qr.householderQ() * Eigen::MatrixXd::Identity(n, rank_);
-    y_d_ = R.topRows(rank_) * qr.colsPermutation().transpose();
+    const Eigen::MatrixXd r_top = R.topRows(rank_).triangularView<Eigen::Upper>();
+    y_d_ = r_top * qr.colsPermutation().transpose();
     rank_residual_ = (E - x_d_ * y_d_).cwiseAbs().maxCoeff();
     x_f_ = x_d_.cast<float>();
     y_f_ = y_d_.cast<float>();
@@ -406,7 +476,8 @@ void StaticScreenGenerator::generate_impl(Rng& rng, double r0, Real* out_a, Real
     Real* spec = sc.take<Real>(2 * nh);
     Real* real = sc.take<Real>(nn);
     fill_standard_normal(rng, spec, 2 * nh);
-    for (size_t i = 0; i < 2 * nh; ++i) spec[i] *= Real(half_weights_[i] * scale);
+    const double* hw = half_weights();
+    for (size_t i = 0; i < 2 * nh; ++i) spec[i] *= Real(hw[i] * scale);
     for (size_t k = 0; k < mirrored_.size(); k += 2) {
       const size_t dst = 2 * size_t(mirrored_[k]), src = 2 * size_t(mirrored_[k + 1]);
       spec[dst] = spec[src];
@@ -421,7 +492,7 @@ void StaticScreenGenerator::generate_impl(Rng& rng, double r0, Real* out_a, Real
     Real* spec = sc.take<Real>(2 * nn);
     fill_standard_normal(rng, spec, 2 * nn);
     for (size_t p = 0; p < nn; ++p) {
-      const Real w = Real(high_[p] * scale);
+      const Real w = Real(high()[p] * scale);
       spec[2 * p] *= w;
       spec[2 * p + 1] *= w;
     }

@@ -50,10 +50,12 @@ std::mutex& fftw_planner_mutex();
 // model matrices and construction scratch, an env's screen state). On this project's virtual
 // machines the first touch of each fresh 4 KiB page costs ~5 µs (the page tables are shadowed by
 // the host; madvise(MADV_POPULATE_WRITE) does not help), which made construction and env creation
-// slower than their arithmetic. From 256 KiB on, the buffer is a 2 MiB-aligned anonymous mapping
+// slower than their arithmetic. Above 1 MiB the buffer is its own 2 MiB-aligned anonymous mapping
 // advised MADV_HUGEPAGE (Linux, THP in 'madvise' or 'always' mode), whose first touch costs
-// ~0.1 ms per 2 MiB; below that, or where huge pages are unavailable, aligned operator new.
-// Copying copies the contents.
+// ~0.1 ms per 2 MiB of recycled memory; from 256 KiB to 1 MiB it is a chunk of such a page shared
+// with other buffers of its size class (kept by the process and reused when freed); below that,
+// or where huge pages are unavailable, aligned operator new. Thread-safe. Copying copies the
+// contents. Memory from a mapping is zero at first; from operator new or the pool it is not.
 class LargeBuffer {
  public:
   LargeBuffer() = default;
@@ -74,7 +76,8 @@ class LargeBuffer {
   void release();
   void* data_ = nullptr;
   std::size_t bytes_ = 0;
-  std::size_t mapped_ = 0;  // length of the mapping, 0 when from operator new
+  std::size_t mapped_ = 0;  // length of its own mapping (over 1 MiB), else 0
+  int pool_slots_ = 0;      // 256 KiB slots of a shared huge page (256 KiB - 1 MiB), else 0
 };
 
 // Fills out[0..count) with independent standard normals drawn from rng (Box-Muller on 53-bit
@@ -137,8 +140,11 @@ class StaticScreenGenerator {
   int nq_;                           // quadrant frequency indices 0..nq_-1 of grid 2
   double df_;                        // grid 1 spacing, cycles/m
   int half_;                         // n/2 + 1: columns of the Hermitian half spectrum
-  AlignedVector<double> high_;       // grid 1 amplitudes a_k (r0 = 1), FFTW order [py*n + px]
-  AlignedVector<double> half_weights_;  // per half-spectrum entry (n × half_): re, im weights (r0 = 1)
+  // In weights_: grid 1 amplitudes a_k (r0 = 1), FFTW order [py*n + px] (n² values), then per
+  // half-spectrum entry (n × half_) the weights of its real and imaginary normal (r0 = 1).
+  LargeBuffer weights_;
+  const double* high() const { return weights_.as<double>(); }
+  const double* half_weights() const { return weights_.as<double>() + size_t(n_) * n_; }
   std::vector<int> mirrored_;        // half-spectrum entries set to the conjugate of mirrored_[i+1]
   std::vector<LowMode> low_;         // grid 2 quadrant modes with nonzero weight
   int rank_ = 0;
@@ -157,7 +163,7 @@ void StaticScreenGenerator::for_each_component(double r0, F&& f) const {
   auto freq_index = [this](int p) { return p < (n_ + 1) / 2 ? p : p - n_; };
   for (int py = 0; py < n_; ++py)
     for (int px = 0; px < n_; ++px) {
-      const double a = high_[py * n_ + px];
+      const double a = high()[py * n_ + px];
       if (a != 0) f(freq_index(px) * df_, freq_index(py) * df_, a * a * scale2);
     }
   // Quadrant modes stand for their m sign images (±kx, ±ky), each with power a².
