@@ -911,6 +911,13 @@ void InfiniteScreen<Real>::stored_screen(Real* out) const {
   columns_to_rows<Real, 1>(cols.data(), &one, n_, out);
 }
 
+template <class Real>
+void InfiniteScreen<Real>::copy_stored_screen(Real* out) {
+  for (int i = 0; i < n_; ++i) pointers_[i] = column(i);  // as stored_screen, without allocating
+  const Real one = 1;
+  columns_to_rows<Real, 1>(pointers_.data(), &one, n_, out);
+}
+
 namespace {
 // Per-thread scratch for a window's causal passes (u1, then u2 over the same columns).
 template <class Real>
@@ -999,7 +1006,7 @@ void InfiniteScreen<Real>::compute_phase(Real* out) {
   const int n = n_;
   const double f = shift_px_;
   if (f == 0.0) {  // exact copy of the stored screen
-    stored_screen(out);
+    copy_stored_screen(out);
     return;
   }
   const int fl = int(std::floor(f));  // -1 or 0

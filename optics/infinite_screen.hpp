@@ -10,11 +10,22 @@
 //     A = C_xz C_zz⁻¹ (n × 3n),   B Bᵀ = C_xx - A C_zx (B lower triangular, n × n),
 //   so that a new column is A z + r0^(-5/6) B r with r ~ N(0, I). (The reference scales B by
 //   sqrt(Cn²) in its rad·m units; here phases are radians at the wavelength of r0.)
-// STATE (per env, ~1-2 MB): the screen as a ring of n columns (each column's rows contiguous):
-// an extrusion writes one column, the stencil's columns are contiguous, and every shift is a
-// weighted sum of columns written transposed into the row-major output. spline5 keeps the
-// prefiltered coefficients as a ring of columns too and, after k extrusions, refilters only the
-// columns near both ends that moved by more than the rounding (see update_spline_coefficients).
+//   Built in ~20 ms at 240²: covariances tabulated over the pixel offsets that occur
+//   (VonKarman::covariances, bit-identical to covariance()), one partial Cholesky of the joint
+//   covariance of [z; x] (L11, L21 and Σ = C_xx - L21 L21ᵀ), A = L21 L11⁻¹, and B from Σ by the
+//   reference's eigen-decomposition + QR (which fixes B's column signs). cond(C_zz) ≈ 2e8, so A
+//   is determined to ~3e-10 relative by any backward-stable method (the conditional mean A z of
+//   realistic stencils to ~5e-12); tests/screens/test_model_construction.cpp holds the
+//   construction to the direct one within those bounds.
+// STATE (per env, ~0.5 MB float + 0.5 MB for spline5): the screen as a ring of n columns (each
+// column's rows contiguous): an extrusion writes one column, the stencil's columns are
+// contiguous, and every shift is a weighted sum of columns written transposed into the
+// row-major output. Extrusions run in groups of up to 3 columns (A3 and B read once for the
+// group, A2 and A1 once per column that needs them), each column summing its terms in one fixed
+// order, so that the screen depends on the distance moved, not on how it was split into steps.
+// spline5 keeps the prefiltered coefficients as a ring of columns and, after k extrusions,
+// refilters only the columns near both ends that moved by more than the rounding (see
+// update_spline_coefficients); a row filtered from scratch is scipy's algorithm term for term.
 //
 // Sub-pixel shift: after moving by `c` metres, round(c/δ) columns have been extruded (round half
 // to even, as numpy) and the remainder s = c - round(c/δ)·δ ∈ [-δ/2, δ/2] is applied by
@@ -32,7 +43,6 @@
 
 #include <Eigen/Dense>
 
-#include "core/aligned.hpp"
 #include "core/rng.hpp"
 #include "optics/grid.hpp"
 #include "optics/static_screen.hpp"
@@ -161,6 +171,7 @@ class InfiniteScreen {
   Real* saved(int which) { return spline_.as<Real>() + (2 * size_t(n_ + 2 * kPad) + size_t(which)) * n_; }
   int saved_column() const;
   void load_rows(const Real* rows);
+  void copy_stored_screen(Real* out);
   void extrude(int k, Rng& rng);
   void update_spline_coefficients();
   void filter_window(int a, int w);

@@ -350,7 +350,7 @@ StaticScreenGenerator::StaticScreenGenerator(const Grid& grid, double L0, int ov
   }
 
   // Backward FFTs, planned once with FFTW_ESTIMATE (deterministic) on scratch of the alignment
-  // that every execution uses (64 bytes; LargeBuffer or AlignedVector): in-place complex n×n for
+  // that every execution uses (64 bytes: LargeBuffer): in-place complex n×n for
   // pairs, out-of-place complex-to-real for single screens.
   std::lock_guard<std::mutex> lock(fftw_planner_mutex());
   const size_t nn = size_t(n) * n, nh_c = size_t(n) * half_;

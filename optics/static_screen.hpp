@@ -27,7 +27,8 @@
 //
 // Units: radians at the wavelength that r0 refers to. The weights are stored for r0 = 1 m and
 // scaled by r0^(-5/6) per call, so one generator serves every r0.
-// Thread safety: generate*() is const and uses only per-thread scratch; FFTW plans are made in the
+// Thread safety: generate*() is const and uses only per-thread scratch (one grow-only LargeBuffer
+// per thread and precision); FFTW plans are made in the
 // constructor under fftw_planner_mutex() (FFTW's planner is not thread-safe; new-array execute is).
 #include <cmath>
 #include <cstddef>
@@ -37,7 +38,6 @@
 
 #include <Eigen/Dense>
 
-#include "core/aligned.hpp"
 #include "core/rng.hpp"
 #include "optics/grid.hpp"
 
