@@ -1,6 +1,11 @@
 // Phase screens at the thesis size (240² over 0.5 m, L0 = 10 m, r0 = 0.0632 m at 1.5 µm):
-// building the shared model/generator, static screens, one extruded column, the sub-pixel shift,
-// and whole env steps at 5 / 50 / 500 m/s with Δt = 1e-4 s (0.24 / 2.4 / 24 px per step).
+// building the shared model/generator, static screens, a new screen with its first reset, one
+// extruded column, the sub-pixel shift, and whole env steps at 5 / 50 / 500 m/s with Δt = 1e-4 s
+// (0.24 / 2.4 / 24 px per step).
+// No mallopt(): the screens allocate their large buffers themselves (LargeBuffer, huge pages) and
+// keep no Eigen product's packing on the heap, so no figure here depends on glibc's thresholds.
+// The machine's clock and co-tenants move these figures by up to 2x: compare runs made at the
+// same time (alternating binaries), and note the load.
 #include <benchmark/benchmark.h>
 
 #include <memory>
