@@ -378,18 +378,22 @@ void panel_fma(const Real* const* block, int cols, const Real* const* x, Real* c
 #endif
 }
 
-// The same block of every panel p (its start: first(p)) with one vector, G = 3 panels at a time.
+// The same block of every panel p (its start: first(p)) with one vector, G = 3 panels at a time,
+// from the last panel down when `backwards` (the panels a sweep read last are still cached).
 template <class Real, class First>
-void all_panels_fma(int panels, int cols, First first, const Real* x, Real* acc) {
+void all_panels_fma(int panels, int cols, First first, const Real* x, Real* acc, bool backwards = false) {
   constexpr int R = InfiniteScreenModel::panel_rows<Real>();
   const Real* xs[1] = {x};
-  int p = 0;
-  for (; p + 3 <= panels; p += 3) {
-    const Real* b[3] = {first(p), first(p + 1), first(p + 2)};
-    Real* const a[3][1] = {{acc + size_t(p) * R}, {acc + size_t(p + 1) * R}, {acc + size_t(p + 2) * R}};
+  auto panel = [&](int i) { return backwards ? panels - 1 - i : i; };
+  int i = 0;
+  for (; i + 3 <= panels; i += 3) {
+    const int p0 = panel(i), p1 = panel(i + 1), p2 = panel(i + 2);
+    const Real* b[3] = {first(p0), first(p1), first(p2)};
+    Real* const a[3][1] = {{acc + size_t(p0) * R}, {acc + size_t(p1) * R}, {acc + size_t(p2) * R}};
     panel_fma<Real, 1, 3>(b, cols, xs, a);
   }
-  for (; p < panels; ++p) {
+  for (; i < panels; ++i) {
+    const int p = panel(i);
     const Real* b[1] = {first(p)};
     Real* const a[1][1] = {{acc + size_t(p) * R}};
     panel_fma<Real, 1, 1>(b, cols, xs, a);
@@ -841,11 +845,12 @@ void InfiniteScreen<Real>::extrude(int k, Rng& rng) {
     }
   }
   all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, c1, y[0]);
+  // Later sweeps alternate direction: each starts on the panels the previous one read last.
   if (k >= 2) {
+    all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[0], y[1], true);
     if (k == 3) all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 1); }, y[0], y[2]);
-    all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[0], y[1]);
   }
-  if (k == 3) all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[1], y[2]);
+  if (k == 3) all_panels_fma<Real>(panels_, n, [&](int p) { return a_block(p, 2); }, y[1], y[2], true);
   // The new columns replace logical columns 0 .. k-1, which then become n-k .. n-1.
   for (int j = 0; j < k; ++j) std::memcpy(slot((head_ + j) % n), y[j], sizeof(Real) * n);
   head_ = (head_ + k) % n;
