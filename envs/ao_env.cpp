@@ -135,14 +135,14 @@ class AoEnvImpl final : public AoEnv {
                        std::to_string(actuators_.size()));
     set_mirror(actuators);
     advance_time();
-    measure_mirror(false, out);
+    measure_mirror(false);
     finish_transition(out, true);
   }
 
   void step_flat(Transition& out) override {
     std::fill(actuators_.begin(), actuators_.end(), 0.0);
     advance_time();
-    measure_mirror(true, out);
+    measure_mirror(true);
     finish_transition(out, true);
   }
 
@@ -157,7 +157,7 @@ class AoEnvImpl final : public AoEnv {
     ensure_screen();
     if (actuators && actuators != &actuators_) set_mirror(*actuators);
     if (!actuators) std::fill(actuators_.begin(), actuators_.end(), 0.0);
-    measure_mirror(actuators == nullptr, out);
+    measure_mirror(actuators == nullptr);
     finish_transition(out, count_step);
   }
 
@@ -229,8 +229,7 @@ class AoEnvImpl final : public AoEnv {
     }
   }
 
-  void measure_mirror(bool flat, Transition& out) {
-    (void)out;
+  void measure_mirror(bool flat) {
     system_->measure<Real>(phase(), flat ? nullptr : actuators_.data(), last_);
   }
 

@@ -77,19 +77,26 @@ TEST(ReferenceOptics, LpModeRootsMatchReference) {
   }
 }
 
+// The reference's action mapping, written out independently of AoSystem: piston 1, a_i / radial
+// order, then scaled to a surface std of c_mult·λ_sci = 0.44 µm over the full grid.
+std::vector<double> thesis_actuators(const ModalDm& dm, const nlohmann::json& action) {
+  const double w[9] = {1, 1, 2, 2, 2, 3, 3, 3, 3};
+  std::vector<double> act(10);
+  act[0] = 1;
+  for (int i = 0; i < 9; ++i) act[i + 1] = action[i].get<double>() / w[i];
+  const double s = 0.2 * 2.2e-6 / dm.surface_std_full_grid(act.data());
+  for (double& a : act) a *= s;
+  return act;
+}
+
 template <typename Real>
 void check_vectors(double tol) {
   const auto v = load_json("vectors.json");
   Thesis t;
   PupilReadout<Real> readout(t.spec());
   const auto gram = mode_gram_matrix(t.modes, t.focal.pixel_area());
-  const double w[9] = {1, 1, 2, 2, 2, 3, 3, 3, 3};
   for (const auto& c : v["vectors"]) {
-    std::vector<double> act(10);
-    act[0] = 1;
-    for (int i = 0; i < 9; ++i) act[i + 1] = c["action_exact"][i].get<double>() / w[i];
-    const double s = 0.2 * 2.2e-6 / t.dm.surface_std_full_grid(act.data());
-    for (double& a : act) a *= s;
+    const std::vector<double> act = thesis_actuators(t.dm, c["action_exact"]);
     for (int i = 0; i < 10; ++i) {
       const double r = c["actuators"][i];
       if (r == 0) EXPECT_EQ(act[i], 0);
@@ -115,7 +122,6 @@ void check_screens(double tol) {
   Thesis t;
   PupilReadout<Real> readout(t.spec());
   const auto gram = mode_gram_matrix(t.modes, t.focal.pixel_area());
-  const double w[9] = {1, 1, 2, 2, 2, 3, 3, 3, 3};
   double worst = 0;
   for (const auto& sc : v["screens"]) {
     const auto npy = load_npy(std::string(SAPPS_TEST_DATA) + "/ao-reference/" + sc["file"].get<std::string>());
@@ -125,11 +131,7 @@ void check_screens(double tol) {
       std::vector<double> poly(16);
       const bool flat = c["label"] == "flat_mirror";
       if (!flat) {
-        std::vector<double> act(10);
-        act[0] = 1;
-        for (int i = 0; i < 9; ++i) act[i + 1] = c["action_exact"][i].get<double>() / w[i];
-        const double s = 0.2 * 2.2e-6 / t.dm.surface_std_full_grid(act.data());
-        for (double& a : act) a *= s;
+        const std::vector<double> act = thesis_actuators(t.dm, c["action_exact"]);
         t.dm.surface_polynomial(act.data(), 2.0 / t.wavelength, poly.data());
       }
       ReadoutResult out;
