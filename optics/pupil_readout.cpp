@@ -145,13 +145,14 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
       tx_cos_[u * hp + col] = Real(std::cos(a * xq[col] * ux[u]));
       tx_sin_[u * hp + col] = Real(std::sin(a * xq[col] * ux[u]));
     }
-  ty_cos_r_.assign(size_t(nvy_) * half_, Real(0));
-  ty_sin_r_.assign(size_t(nvy_) * half_, Real(0));
+  // Column-pass table, 8 values per row so that one row's 8 class sums meet their weights in one register.
+  ty8_.assign(size_t(nvy_) * half_ * 8, Real(0));
   for (int v = 0; v < nvy_; ++v)
-    for (int row = 0; row < half_; ++row) {
-      ty_cos_r_[v * half_ + row] = Real(std::cos(a * xq[row] * vy[v]));
-      ty_sin_r_[v * half_ + row] = Real(std::sin(a * xq[row] * vy[v]));
-    }
+    for (int row = 0; row < half_; ++row)
+      for (int k = 0; k < 8; ++k) {
+        const double arg = a * xq[row] * vy[v];
+        ty8_[(size_t(v) * half_ + row) * 8 + k] = Real(k < 4 ? std::cos(arg) : std::sin(arg));
+      }
   sample_factor_ = pupil_factor;
 
   degree_ = spec.polynomial_degree;
@@ -204,8 +205,7 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
   v.dense = dense_views_.data();
   v.tx_cos = tx_cos_.data();
   v.tx_sin = tx_sin_.data();
-  v.ty_cos = ty_cos_r_.data();
-  v.ty_sin = ty_sin_r_.data();
+  v.ty8 = ty8_.data();
   v.xpow = xpow_.data();
   v.ypow = ypow_.data();
   // Per-thread scratch, owned here so the kernel units allocate nothing.

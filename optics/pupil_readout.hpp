@@ -74,7 +74,7 @@ class PupilReadout {
   std::vector<double> sx_sign_, sy_sign_;
   int nux_ = 0, nvy_ = 0;
   AlignedVector<Real> tx_cos_, tx_sin_;      // [u][col]
-  AlignedVector<Real> ty_cos_r_, ty_sin_r_;  // [v][row]
+  AlignedVector<Real> ty8_;                  // [v][row][k]: cos(v y) x4, sin(v y) x4
   std::complex<double> sample_factor_;
   AlignedVector<Real> xpow_;                 // [a][col] (x/R)^a
   std::vector<double> ypow_;                 // [b][row] (y/R)^b

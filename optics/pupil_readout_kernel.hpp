@@ -5,6 +5,7 @@
 // SAPPS_READOUT_LANES, so the two copies never share a symbol.
 #include <algorithm>
 #include <cmath>
+#include <immintrin.h>
 #include "core/sincos.hpp"
 #include "optics/pupil_readout_view.hpp"
 
@@ -15,6 +16,37 @@ inline int round_up16(int v) { return (v + 15) / 16 * 16; }
 // Lane-wise partial sums: 8 independent accumulators per quantity, so that the loops vectorise
 // without reassociation and the horizontal sums happen once per evaluation, not once per row.
 constexpr int kLanes = SAPPS_READOUT_LANES;
+
+// out[j] = Σ_l v[j][l] for eight lane arrays. Each is folded to one 256-bit register, then the eight
+// are summed by a transpose tree of pairwise adds: ~20 instructions, where eight separate horizontal
+// sums compile to eight chains of dependent scalar adds.
+inline void sum_lanes8(const float (*v)[kLanes], float* out) {
+  __m256 y[8];
+  for (int j = 0; j < 8; ++j) {
+    __m256 s = _mm256_loadu_ps(v[j]);
+    for (int o = 8; o < kLanes; o += 8) s = _mm256_add_ps(s, _mm256_loadu_ps(v[j] + o));
+    y[j] = s;
+  }
+  const __m256 h01 = _mm256_hadd_ps(y[0], y[1]), h23 = _mm256_hadd_ps(y[2], y[3]);
+  const __m256 h45 = _mm256_hadd_ps(y[4], y[5]), h67 = _mm256_hadd_ps(y[6], y[7]);
+  const __m256 q0 = _mm256_hadd_ps(h01, h23), q1 = _mm256_hadd_ps(h45, h67);  // 128-bit halves: j = 0..3 | 4..7
+  const __m256 lo = _mm256_permute2f128_ps(q0, q1, 0x20), hi = _mm256_permute2f128_ps(q0, q1, 0x31);
+  _mm256_storeu_ps(out, _mm256_add_ps(lo, hi));
+}
+
+inline void sum_lanes8(const double (*v)[kLanes], double* out) {
+  __m256d y[8];
+  for (int j = 0; j < 8; ++j) {
+    __m256d s = _mm256_loadu_pd(v[j]);
+    for (int o = 4; o < kLanes; o += 4) s = _mm256_add_pd(s, _mm256_loadu_pd(v[j] + o));
+    y[j] = s;
+  }
+  for (int g = 0; g < 2; ++g) {
+    const __m256d h01 = _mm256_hadd_pd(y[4 * g], y[4 * g + 1]), h23 = _mm256_hadd_pd(y[4 * g + 2], y[4 * g + 3]);
+    const __m256d lo = _mm256_permute2f128_pd(h01, h23, 0x20), hi = _mm256_permute2f128_pd(h01, h23, 0x31);
+    _mm256_storeu_pd(out + 4 * g, _mm256_add_pd(lo, hi));
+  }
+}
 
 template <typename Real>
 struct RowInputs {
@@ -110,7 +142,7 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
   const int nd = kv.num_dense;
   double* acc = buf.dense_sums;  // 2 * nd, zeroed by the caller
   double* sep_d = buf.sample_sums;  // [cls][u][v][re/im]
-  Real* row_sums = buf.row_sums;  // [u][class re/im][row], zeroed by the caller (empty rows stay 0)
+  Real* row_sums = buf.row_sums;  // [u][row][class re/im], zeroed by the caller (empty rows stay 0)
   const int np = kv.degree + 1;
   const bool cubic = poly && kv.degree <= 3;  // fused fast path: e = c0 + c2 x², o = x (c1 + c3 x²)
   const Real* xcol = kv.xpow + (kv.degree >= 1 ? hp : 0);  // x/R per column (degree >= 1)
@@ -171,22 +203,25 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
     RowInputs<Real> in{xcol, even_p, odd_p, even_m, odd_m, sp, sm, xp_, xm_, mask, inv2pi,
                        {p0, p1, p2, p3}, {m0, m1, m2, m3}, {f0r, f0i, f1r, f1i, f2r, f2i, f3r, f3i}};
     const int mode = (cubic ? 0 : poly ? 1 : 2) * 4 + (sp ? 2 : 0) + (xp_ ? 1 : 0);
-    // Columns [0, len) read the maps; the padding [len, lp) carries phase 0 and mask 0.
+    // One pass over the padded row [0, lp): the maps are full rows, so reading past len stays inside
+    // them as long as col < h, and the padding's mask 0 zeroes its fields. Whole lanes, no scalar
+    // remainder loop, except where the padding would run past the quadrant's edge.
+    const int mapped = lp < h ? lp : h;
     switch (mode) {
-      case 0: row_pass<Real, 0, false, false>(in, 0, len); break;
-      case 1: row_pass<Real, 0, false, true>(in, 0, len); break;
-      case 2: row_pass<Real, 0, true, false>(in, 0, len); break;
-      case 3: row_pass<Real, 0, true, true>(in, 0, len); break;
-      case 4: row_pass<Real, 1, false, false>(in, 0, len); break;
-      case 5: row_pass<Real, 1, false, true>(in, 0, len); break;
-      case 6: row_pass<Real, 1, true, false>(in, 0, len); break;
-      case 7: row_pass<Real, 1, true, true>(in, 0, len); break;
-      case 8: row_pass<Real, 2, false, false>(in, 0, len); break;
-      case 9: row_pass<Real, 2, false, true>(in, 0, len); break;
-      case 10: row_pass<Real, 2, true, false>(in, 0, len); break;
-      default: row_pass<Real, 2, true, true>(in, 0, len); break;
+      case 0: row_pass<Real, 0, false, false>(in, 0, mapped); break;
+      case 1: row_pass<Real, 0, false, true>(in, 0, mapped); break;
+      case 2: row_pass<Real, 0, true, false>(in, 0, mapped); break;
+      case 3: row_pass<Real, 0, true, true>(in, 0, mapped); break;
+      case 4: row_pass<Real, 1, false, false>(in, 0, mapped); break;
+      case 5: row_pass<Real, 1, false, true>(in, 0, mapped); break;
+      case 6: row_pass<Real, 1, true, false>(in, 0, mapped); break;
+      case 7: row_pass<Real, 1, true, true>(in, 0, mapped); break;
+      case 8: row_pass<Real, 2, false, false>(in, 0, mapped); break;
+      case 9: row_pass<Real, 2, false, true>(in, 0, mapped); break;
+      case 10: row_pass<Real, 2, true, false>(in, 0, mapped); break;
+      default: row_pass<Real, 2, true, true>(in, 0, mapped); break;
     }
-    row_pass<Real, 2, false, false>(in, len, lp);
+    if (mapped < lp) row_pass<Real, 2, false, false>(in, mapped, lp);
     // Dense kernels (fibre modes), four at a time so that their sums stay in registers.
     for (int k0 = 0; k0 < nd; k0 += 4) {
       const int kn = nd - k0 < 4 ? nd - k0 : 4;
@@ -199,60 +234,56 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
         er[j] = fre[kern.cls];
         ei[j] = fim[kern.cls];
       }
-      Real sr[4][kLanes] = {}, si[4][kLanes] = {};
+      alignas(64) Real sums[8][kLanes] = {};  // re of kernels 0..3, then im
       for (int c0 = 0; c0 < lp; c0 += kLanes) {
         for (int j = 0; j < 4; ++j) {
 #pragma omp simd
           for (int l = 0; l < kLanes; ++l) {
-            sr[j][l] += w[j][c0 + l] * er[j][c0 + l];
-            si[j][l] += w[j][c0 + l] * ei[j][c0 + l];
+            sums[j][l] += w[j][c0 + l] * er[j][c0 + l];
+            sums[4 + j][l] += w[j][c0 + l] * ei[j][c0 + l];
           }
         }
       }
+      Real total[8];
+      sum_lanes8(sums, total);
       for (int j = 0; j < kn; ++j) {
-        Real a = 0, b = 0;
-        for (int l = 0; l < kLanes; ++l) a += sr[j][l], b += si[j][l];
-        acc[2 * (k0 + j)] += a;
-        acc[2 * (k0 + j) + 1] += b;
+        acc[2 * (k0 + j)] += total[j];
+        acc[2 * (k0 + j) + 1] += total[4 + j];
       }
     }
     // Separable samples, row pass: for each distinct |x|, the x-transformed folded fields of this row.
     for (int u = 0; u < kv.nux; ++u) {
       const Real* __restrict tc = kv.tx_cos + u * hp;
       const Real* __restrict ts = kv.tx_sin + u * hp;
-      Real a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
-#pragma omp simd reduction(+ : a0, a1, a2, a3, a4, a5, a6, a7)
-      for (int col = 0; col < lp; ++col) {
-        a0 += tc[col] * f0r[col];
-        a1 += tc[col] * f0i[col];
-        a2 += ts[col] * f1r[col];
-        a3 += ts[col] * f1i[col];
-        a4 += tc[col] * f2r[col];
-        a5 += tc[col] * f2i[col];
-        a6 += ts[col] * f3r[col];
-        a7 += ts[col] * f3i[col];
+      alignas(64) Real a[8][kLanes] = {};
+      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          const int col = c0 + l;
+          a[0][l] += tc[col] * f0r[col];
+          a[1][l] += tc[col] * f0i[col];
+          a[2][l] += ts[col] * f1r[col];
+          a[3][l] += ts[col] * f1i[col];
+          a[4][l] += tc[col] * f2r[col];
+          a[5][l] += tc[col] * f2i[col];
+          a[6][l] += ts[col] * f3r[col];
+          a[7][l] += ts[col] * f3i[col];
+        }
       }
-      // rows[(u*8 + k)*h + r]: k = class*2 + (re, im)
-      Real* rs = row_sums + size_t(u) * 8 * h + r;
-      rs[0 * h] = a0, rs[1 * h] = a1, rs[2 * h] = a2, rs[3 * h] = a3;
-      rs[4 * h] = a4, rs[5 * h] = a5, rs[6 * h] = a6, rs[7 * h] = a7;
+      // row_sums[(u*h + r)*8 + k]: k = class*2 + (re, im)
+      sum_lanes8(a, row_sums + (size_t(u) * h + r) * 8);
     }
   }
 
-  // Separable samples, column pass: S_c[u][v] = Σ_rows T_c[u][row] · (cos|sin)(v y_row).
+  // Separable samples, column pass: S_k[u][v] = Σ_rows T_k[u][row] · (cos|sin)(v y_row), all 8 k at once.
   for (int u = 0; u < kv.nux; ++u)
     for (int v = 0; v < kv.nvy; ++v) {
-      const Real* __restrict yc = kv.ty_cos + size_t(v) * h;
-      const Real* __restrict ys = kv.ty_sin + size_t(v) * h;
-      const Real* __restrict t = row_sums + size_t(u) * 8 * h;
-      double b[8];
-      for (int k = 0; k < 8; ++k) {
-        const Real* __restrict ky = (k >= 4) ? ys : yc;  // ee, oe use cos(v y); eo, oo use sin(v y)
-        const Real* __restrict tk = t + size_t(k) * h;
-        Real sum = 0;
-#pragma omp simd reduction(+ : sum)
-        for (int r = 0; r < h; ++r) sum += ky[r] * tk[r];
-        b[k] = sum;
+      const Real* __restrict y8 = kv.ty8 + size_t(v) * h * 8;
+      const Real* __restrict t = row_sums + size_t(u) * h * 8;
+      Real b[8] = {};
+      for (int r = 0; r < h; ++r) {
+#pragma omp simd
+        for (int k = 0; k < 8; ++k) b[k] += y8[r * 8 + k] * t[r * 8 + k];
       }
       for (int c = 0; c < 4; ++c) {
         double* sv = sep_d + 2 * ((c * kv.nux + u) * kv.nvy + v);
@@ -260,7 +291,6 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
         sv[1] = b[2 * c + 1];
       }
     }
-
 }
 
 void readout_kernel_entry(const ReadoutKernelView<float>& v, const float* screen, const float* extra, const double* poly,

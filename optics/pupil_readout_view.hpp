@@ -23,7 +23,7 @@ struct ReadoutKernelView {
   const Real* mask = nullptr;
   const DenseKernelView<Real>* dense = nullptr;
   const Real *tx_cos = nullptr, *tx_sin = nullptr;  // [u][col], padded rows
-  const Real *ty_cos = nullptr, *ty_sin = nullptr;  // [v][row]
+  const Real* ty8 = nullptr;  // [v][row][k]: cos(v y) for k < 4 (ee, oe re/im), sin(v y) for k >= 4 (eo, oo)
   const Real* xpow = nullptr;                       // [a][col]
   const double* ypow = nullptr;                     // [b][row]
 };
@@ -32,7 +32,7 @@ template <typename Real>
 struct ReadoutScratch {
   Real* fields;        // 12 x padded half-row
   double* dense_sums;  // 2 per dense kernel, zeroed
-  Real* row_sums;      // 8 x nux x half, zeroed
+  Real* row_sums;      // [u][row][k], 8 x nux x half, zeroed
   double* sample_sums; // 2 x 4 x nux x nvy
 };
 
