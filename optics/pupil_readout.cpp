@@ -137,6 +137,8 @@ PupilReadout<Real>::PupilReadout(const ReadoutSpec& spec) {
   distinct_abs(sample_y_, vy, sy_index_, sy_sign_);
   nux_ = int(ux.size());
   nvy_ = int(vy.size());
+  for (int u = 0; u < nux_; ++u)
+    if (ux[u] == 0) u_zero_ = u;
   const int hp = round_up16(half_);  // tables are padded with zeros to whole lanes
   tx_cos_.assign(size_t(nux_) * hp, Real(0));
   tx_sin_.assign(size_t(nux_) * hp, Real(0));
@@ -198,6 +200,7 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
   v.num_dense = int(dense_views_.size());
   v.nux = nux_;
   v.nvy = nvy_;
+  v.u_zero = u_zero_;
   v.screen_scale = screen_scale_;
   v.row_len = row_len_.data();
   v.row_offset = row_offset_.data();
@@ -212,7 +215,7 @@ void PupilReadout<Real>::evaluate(const Real* screen, const Real* extra, const d
   thread_local AlignedVector<Real> fields, row_sums;
   thread_local std::vector<double> dense_sums, sample_sums;
   fields.resize(size_t(12) * round_up16(half_));
-  row_sums.assign(size_t(8) * nux_ * half_, Real(0));
+  row_sums.resize(size_t(8) * nux_ * half_);  // the kernel writes every entry
   dense_sums.assign(2 * dense_views_.size(), 0.0);
   sample_sums.assign(size_t(8) * nux_ * nvy_, 0.0);
   const ReadoutScratch<Real> scratch{fields.data(), dense_sums.data(), row_sums.data(), sample_sums.data()};

@@ -73,6 +73,7 @@ class PupilReadout {
   std::vector<int> sx_index_, sy_index_;     // sample -> distinct-abs index
   std::vector<double> sx_sign_, sy_sign_;
   int nux_ = 0, nvy_ = 0;
+  int u_zero_ = -1;                          // u with |x| = 0, or -1
   AlignedVector<Real> tx_cos_, tx_sin_;      // [u][col]
   AlignedVector<Real> ty8_;                  // [v][row][k]: cos(v y) x4, sin(v y) x4
   std::complex<double> sample_factor_;

@@ -119,6 +119,25 @@ template <typename Real, int kPoly, bool kScreen, bool kExtra>
   }
 }
 
+// V consecutive v of the column pass for one u; t = row sums [row][k] of that u.
+template <typename Real, int V>
+void column_block(const ReadoutKernelView<Real>& kv, const Real* __restrict t, int u, int v0, double* sep_d) {
+  const int h = kv.half;
+  const Real* __restrict y8 = kv.ty8 + size_t(v0) * h * 8;
+  Real b[V][8] = {};
+  for (int r = 0; r < h; ++r)
+    for (int j = 0; j < V; ++j) {
+#pragma omp simd
+      for (int k = 0; k < 8; ++k) b[j][k] += y8[(size_t(j) * h + r) * 8 + k] * t[r * 8 + k];
+    }
+  for (int j = 0; j < V; ++j)
+    for (int c = 0; c < 4; ++c) {
+      double* sv = sep_d + 2 * ((c * kv.nux + u) * kv.nvy + v0 + j);
+      sv[0] = b[j][2 * c];
+      sv[1] = b[j][2 * c + 1];
+    }
+}
+
 template <typename Real>
 void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const Real* extra, const double* poly,
                     const ReadoutScratch<Real>& buf) {
@@ -142,7 +161,7 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
   const int nd = kv.num_dense;
   double* acc = buf.dense_sums;  // 2 * nd, zeroed by the caller
   double* sep_d = buf.sample_sums;  // [cls][u][v][re/im]
-  Real* row_sums = buf.row_sums;  // [u][row][class re/im], zeroed by the caller (empty rows stay 0)
+  Real* row_sums = buf.row_sums;  // [u][row][class re/im]
   const int np = kv.degree + 1;
   const bool cubic = poly && kv.degree <= 3;  // fused fast path: e = c0 + c2 x², o = x (c1 + c3 x²)
   const Real* xcol = kv.xpow + (kv.degree >= 1 ? hp : 0);  // x/R per column (degree >= 1)
@@ -151,7 +170,11 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
 
   for (int r = 0; r < h; ++r) {
     const int len = kv.row_len[r];
-    if (len == 0) continue;
+    if (len == 0) {
+      for (int u = 0; u < kv.nux; ++u)
+        for (int k = 0; k < 8; ++k) row_sums[(size_t(u) * h + r) * 8 + k] = Real(0);
+      continue;
+    }
     const int lp = round_up16(len);  // padded columns carry mask 0
     const int iy_p = h + r, iy_m = h - 1 - r;
     const Real* mask = kv.mask + kv.row_offset[r];
@@ -234,8 +257,15 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
         er[j] = fre[kern.cls];
         ei[j] = fim[kern.cls];
       }
-      alignas(64) Real sums[8][kLanes] = {};  // re of kernels 0..3, then im
-      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+      alignas(64) Real sums[8][kLanes];  // re of kernels 0..3, then im; first block assigns (as below)
+      for (int j = 0; j < 4; ++j) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          sums[j][l] = w[j][l] * er[j][l];
+          sums[4 + j][l] = w[j][l] * ei[j][l];
+        }
+      }
+      for (int c0 = kLanes; c0 < lp; c0 += kLanes) {
         for (int j = 0; j < 4; ++j) {
 #pragma omp simd
           for (int l = 0; l < kLanes; ++l) {
@@ -255,8 +285,44 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
     for (int u = 0; u < kv.nux; ++u) {
       const Real* __restrict tc = kv.tx_cos + u * hp;
       const Real* __restrict ts = kv.tx_sin + u * hp;
-      alignas(64) Real a[8][kLanes] = {};
-      for (int c0 = 0; c0 < lp; c0 += kLanes) {
+      if (u == kv.u_zero) {  // x = 0: cos = 1 (the table holds it), sin = 0, half the sums
+        alignas(64) Real a[8][kLanes];
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          a[0][l] = tc[l] * f0r[l];
+          a[1][l] = tc[l] * f0i[l];
+          a[2][l] = a[3][l] = a[6][l] = a[7][l] = Real(0);
+          a[4][l] = tc[l] * f2r[l];
+          a[5][l] = tc[l] * f2i[l];
+        }
+        for (int c0 = kLanes; c0 < lp; c0 += kLanes) {
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            const int col = c0 + l;
+            a[0][l] += tc[col] * f0r[col];
+            a[1][l] += tc[col] * f0i[col];
+            a[4][l] += tc[col] * f2r[col];
+            a[5][l] += tc[col] * f2i[col];
+          }
+        }
+        sum_lanes8(a, row_sums + (size_t(u) * h + r) * 8);
+        continue;
+      }
+      // The first lane block assigns (lp >= kLanes): zero-initialising the array compiles to a
+      // `rep stos` per (u, row), which cost more than the sums.
+      alignas(64) Real a[8][kLanes];
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        a[0][l] = tc[l] * f0r[l];
+        a[1][l] = tc[l] * f0i[l];
+        a[2][l] = ts[l] * f1r[l];
+        a[3][l] = ts[l] * f1i[l];
+        a[4][l] = tc[l] * f2r[l];
+        a[5][l] = tc[l] * f2i[l];
+        a[6][l] = ts[l] * f3r[l];
+        a[7][l] = ts[l] * f3i[l];
+      }
+      for (int c0 = kLanes; c0 < lp; c0 += kLanes) {
 #pragma omp simd
         for (int l = 0; l < kLanes; ++l) {
           const int col = c0 + l;
@@ -275,22 +341,15 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
     }
   }
 
-  // Separable samples, column pass: S_k[u][v] = Σ_rows T_k[u][row] · (cos|sin)(v y_row), all 8 k at once.
-  for (int u = 0; u < kv.nux; ++u)
-    for (int v = 0; v < kv.nvy; ++v) {
-      const Real* __restrict y8 = kv.ty8 + size_t(v) * h * 8;
-      const Real* __restrict t = row_sums + size_t(u) * h * 8;
-      Real b[8] = {};
-      for (int r = 0; r < h; ++r) {
-#pragma omp simd
-        for (int k = 0; k < 8; ++k) b[k] += y8[r * 8 + k] * t[r * 8 + k];
-      }
-      for (int c = 0; c < 4; ++c) {
-        double* sv = sep_d + 2 * ((c * kv.nux + u) * kv.nvy + v);
-        sv[0] = b[2 * c];
-        sv[1] = b[2 * c + 1];
-      }
-    }
+  // Separable samples, column pass: S_k[u][v] = Σ_rows T_k[u][row] · (cos|sin)(v y_row), all 8 k at
+  // once, for blocks of v so that independent accumulators hide the FMA latency.
+  for (int u = 0; u < kv.nux; ++u) {
+    const Real* t = row_sums + size_t(u) * h * 8;
+    int v = 0;
+    for (; v + 8 <= kv.nvy; v += 8) column_block<Real, 8>(kv, t, u, v, sep_d);
+    for (; v + 4 <= kv.nvy; v += 4) column_block<Real, 4>(kv, t, u, v, sep_d);
+    for (; v < kv.nvy; ++v) column_block<Real, 1>(kv, t, u, v, sep_d);
+  }
 }
 
 void readout_kernel_entry(const ReadoutKernelView<float>& v, const float* screen, const float* extra, const double* poly,

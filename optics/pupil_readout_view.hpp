@@ -17,6 +17,7 @@ struct DenseKernelView {
 template <typename Real>
 struct ReadoutKernelView {
   int n = 0, half = 0, degree = 0, num_dense = 0, nux = 0, nvy = 0;
+  int u_zero = -1;  // the u with |x| = 0 (its sin table is zero: odd-in-x classes vanish), or -1
   double screen_scale = 1;
   const int* row_len = nullptr;
   const int* row_offset = nullptr;
