@@ -119,6 +119,38 @@ template <typename Real, int kPoly, bool kScreen, bool kExtra>
   }
 }
 
+// Row pass of the separable samples for U values of |x| at once: out[j*stride + k] = Σ_col
+// (cos|sin)(u_j x_col) · field_k[col], k = class*2 + (re, im) (cos for the even-in-x classes ee, eo).
+// The first lane block assigns (lp >= kLanes): zero-initialising the array compiles to a `rep stos`,
+// which cost more than the sums.
+template <typename Real, int U>
+inline void separable_row(const Real* const (&tc)[U], const Real* const (&ts)[U], const Real* const (&f)[8], int lp,
+                          Real* out, size_t stride) {
+  alignas(64) Real a[U][8][kLanes];
+  for (int j = 0; j < U; ++j) {
+#pragma omp simd
+    for (int l = 0; l < kLanes; ++l)
+      for (int k = 0; k < 8; ++k) a[j][k][l] = ((k & 2) ? ts[j][l] : tc[j][l]) * f[k][l];
+  }
+  for (int c0 = kLanes; c0 < lp; c0 += kLanes)
+    for (int j = 0; j < U; ++j) {
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const int col = c0 + l;
+        const Real c = tc[j][col], sn = ts[j][col];
+        a[j][0][l] += c * f[0][col];
+        a[j][1][l] += c * f[1][col];
+        a[j][2][l] += sn * f[2][col];
+        a[j][3][l] += sn * f[3][col];
+        a[j][4][l] += c * f[4][col];
+        a[j][5][l] += c * f[5][col];
+        a[j][6][l] += sn * f[6][col];
+        a[j][7][l] += sn * f[7][col];
+      }
+    }
+  for (int j = 0; j < U; ++j) sum_lanes8(a[j], out + j * stride);
+}
+
 // V consecutive v of the column pass for one u; t = row sums [row][k] of that u.
 template <typename Real, int V>
 void column_block(const ReadoutKernelView<Real>& kv, const Real* __restrict t, int u, int v0, double* sep_d) {
@@ -308,36 +340,20 @@ void readout_kernel(const ReadoutKernelView<Real>& kv, const Real* screen, const
         sum_lanes8(a, row_sums + (size_t(u) * h + r) * 8);
         continue;
       }
-      // The first lane block assigns (lp >= kLanes): zero-initialising the array compiles to a
-      // `rep stos` per (u, row), which cost more than the sums.
-      alignas(64) Real a[8][kLanes];
-#pragma omp simd
-      for (int l = 0; l < kLanes; ++l) {
-        a[0][l] = tc[l] * f0r[l];
-        a[1][l] = tc[l] * f0i[l];
-        a[2][l] = ts[l] * f1r[l];
-        a[3][l] = ts[l] * f1i[l];
-        a[4][l] = tc[l] * f2r[l];
-        a[5][l] = tc[l] * f2i[l];
-        a[6][l] = ts[l] * f3r[l];
-        a[7][l] = ts[l] * f3i[l];
+      // Two u per pass where their 16 accumulators fit in registers (AVX-512 float): each field
+      // block is then loaded once for 16 FMAs instead of 8, and the pass is no longer load-bound.
+      const Real* fields8[8] = {f0r, f0i, f1r, f1i, f2r, f2i, f3r, f3i};
+      constexpr bool kPairs = kLanes == 16 && sizeof(Real) == 4;
+      if (kPairs && u + 1 < kv.nux && u + 1 != kv.u_zero) {
+        const Real* tcs[2] = {tc, kv.tx_cos + (u + 1) * hp};
+        const Real* tss[2] = {ts, kv.tx_sin + (u + 1) * hp};
+        separable_row<Real, 2>(tcs, tss, fields8, lp, row_sums + (size_t(u) * h + r) * 8, size_t(h) * 8);
+        ++u;
+      } else {
+        const Real* tcs[1] = {tc};
+        const Real* tss[1] = {ts};
+        separable_row<Real, 1>(tcs, tss, fields8, lp, row_sums + (size_t(u) * h + r) * 8, size_t(h) * 8);
       }
-      for (int c0 = kLanes; c0 < lp; c0 += kLanes) {
-#pragma omp simd
-        for (int l = 0; l < kLanes; ++l) {
-          const int col = c0 + l;
-          a[0][l] += tc[col] * f0r[col];
-          a[1][l] += tc[col] * f0i[col];
-          a[2][l] += ts[col] * f1r[col];
-          a[3][l] += ts[col] * f1i[col];
-          a[4][l] += tc[col] * f2r[col];
-          a[5][l] += tc[col] * f2i[col];
-          a[6][l] += ts[col] * f3r[col];
-          a[7][l] += ts[col] * f3i[col];
-        }
-      }
-      // row_sums[(u*h + r)*8 + k]: k = class*2 + (re, im)
-      sum_lanes8(a, row_sums + (size_t(u) * h + r) * 8);
     }
   }
 
