@@ -601,6 +601,11 @@ void apply_override(AoConfig& config, const std::string& assignment) {
   assign(config, k, parse_text(k, trim(assignment.substr(eq + 1)), where), where);
 }
 
+void apply_ao_config_value(AoConfig& config, const std::string& key, const AoConfigValue& value,
+                           const std::string& where) {
+  assign(config, require_key(key, where), value, where);
+}
+
 void validate_ao_config(const AoConfig& config) {
   // Every key against its own range (a struct filled in code bypasses the checks of assign()).
   AoConfig scratch;

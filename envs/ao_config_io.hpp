@@ -7,6 +7,7 @@
 // known key suggested), wrong types, values out of range, malformed overrides, unknown presets and
 // malformed TOML (key = the file, message with line and column).
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "envs/ao_config.hpp"
@@ -28,6 +29,13 @@ AoConfig load_ao_config(const std::string& name_or_file, const std::vector<std::
 // decimal integers, floats (1e-4, 0.5, 3), strings with or without surrounding quotes. The key's
 // own type and range are checked; cross-key checks are left to validate_ao_config().
 void apply_override(AoConfig& config, const std::string& assignment);
+
+// One value already read from a file, checked as a file's value is (unknown key with a suggestion,
+// type, range); `where` is appended to error messages (" (at file:3:5)"). For readers of files that
+// hold AoConfig's sections among their own (exp/train_config_io.cpp).
+using AoConfigValue = std::variant<bool, long long, double, std::string>;
+void apply_ao_config_value(AoConfig& config, const std::string& key, const AoConfigValue& value,
+                           const std::string& where);
 
 // Range check of every key, then the cross-key checks (those the physics really needs).
 void validate_ao_config(const AoConfig& config);

@@ -1,0 +1,328 @@
+// The training presets of configs/ao: they load, they carry the spec's values (shared/spec/
+// rl-reference.md §5.2, checked against the spec's numbers, not the struct), overrides, round trip, docs.
+#include <gtest/gtest.h>
+
+#include "tests/config/temp_config.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "envs/ao_config_io.hpp"
+#include "exp/train_config.hpp"
+#include "exp/train_config_io.hpp"
+
+namespace sapps {
+namespace {
+
+const std::string kConfigDir = SAPPS_CONFIG_DIR;
+
+std::string write_temp(const std::string& text) { return testing_util::write_temp_config(text); }
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TrainConfig load(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  return load_train_config(name, overrides, kConfigDir);
+}
+
+TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
+  std::vector<std::string> expected;
+  for (const char* folder : {"quasi_static_dr0_2", "quasi_static_dr0_5", "v5", "v50", "v500"})
+    for (const char* name : {"caps", "lipsnet_g", "lipsnet_l", "ppo", "sapps"})
+      expected.push_back(std::string("ao/") + folder + "/" + name);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(train_config_presets(kConfigDir), expected);
+  // The top-level files are AO env presets, not training presets.
+  const std::vector<std::string> presets = train_config_presets(kConfigDir);
+  EXPECT_EQ(std::find(presets.begin(), presets.end(), "thesis"), presets.end());
+}
+
+TEST(TrainPresets, EveryPresetLoadsAndValidates) {
+  const std::vector<std::string> presets = train_config_presets(kConfigDir);
+  ASSERT_FALSE(presets.empty());
+  for (const std::string& name : presets) {
+    SCOPED_TRACE(name);
+    TrainConfig c;
+    ASSERT_NO_THROW(c = load(name));
+    EXPECT_NO_THROW(validate_train_config(c));
+    // The file name is its regulariser; LipsNet runs add no CAPS / SAPPS term (one kind per run).
+    const std::string file = name.substr(name.rfind('/') + 1);
+    EXPECT_EQ(c.regulariser.kind, file == "ppo" ? "none" : file);
+    EXPECT_TRUE(c.lipsnet.apply_k_regulariser);  // the fix is on by default
+    EXPECT_EQ(c.sapps.epsilon, "half_normal");
+    EXPECT_EQ(c.sapps.distance, "frame_mean");
+    EXPECT_EQ(c.caps.noise_on, "observations");
+    EXPECT_EQ(c.env.preset, "thesis");
+    EXPECT_EQ(c.train.envs, 50);
+    EXPECT_EQ(c.eval.episodes, 50);
+    EXPECT_EQ(c.train.total_steps, 3'840'000);
+  }
+}
+
+// Within a folder the files differ only in regulariser.kind, so switching it by --set keeps the case's values.
+TEST(TrainPresets, FilesOfAFolderDifferOnlyInTheRegulariser) {
+  for (const char* folder : {"v5", "v50", "v500", "quasi_static_dr0_2", "quasi_static_dr0_5"}) {
+    const std::string base = std::string("ao/") + folder + "/";
+    const std::string ppo = train_config_to_toml(load(base + "ppo"));
+    for (const char* name : {"sapps", "caps", "lipsnet_g", "lipsnet_l"})
+      EXPECT_EQ(train_config_to_toml(load(base + name, {"regulariser.kind=none"})), ppo) << base << name;
+  }
+}
+
+TEST(TrainPresets, V50SappsHasTheSpecValues) {
+  const TrainConfig c = load("ao/v50/sapps");
+  EXPECT_EQ(c.regulariser.kind, "sapps");
+  EXPECT_EQ(c.ao.atmosphere.mode, "dynamic");
+  EXPECT_EQ(c.ao.atmosphere.velocity, 50.0);
+  EXPECT_EQ(c.ao.atmosphere.r0, 0.10);
+  EXPECT_EQ(c.ao.episode.steps, 20);
+  EXPECT_EQ(c.ao.atmosphere.time_step, 1e-4);
+  EXPECT_EQ(c.ao.sim.seed, 11);
+  EXPECT_EQ(c.env.stack, 7);
+  EXPECT_EQ(c.network.kind, "ao");
+  EXPECT_EQ(c.network.hidden, 320);
+  EXPECT_EQ(c.network.max_action, 10.0);
+  EXPECT_EQ(c.network.log_std_init, -0.5);
+  EXPECT_EQ(c.ppo.lr, 1e-6);
+  EXPECT_FALSE(c.ppo.lr_decay);
+  EXPECT_EQ(c.ppo.gamma, 0.95);
+  EXPECT_EQ(c.ppo.gae_lambda, 0.95);
+  EXPECT_EQ(c.ppo.clip, 0.05);
+  EXPECT_TRUE(c.ppo.value_clip && c.ppo.norm_adv && c.ppo.recompute_adv && c.ppo.rew_norm);
+  EXPECT_EQ(c.ppo.vf_coef, 0.25);
+  EXPECT_EQ(c.ppo.ent_coef, 0.01);
+  EXPECT_EQ(c.ppo.max_grad_norm, 0.5);
+  EXPECT_EQ(c.ppo.steps_per_collect, 400);
+  EXPECT_EQ(c.ppo.repeat_per_collect, 20);
+  EXPECT_EQ(c.ppo.batch_size, 128);
+  EXPECT_EQ(c.ppo.action_bound_method, "clip");
+  EXPECT_EQ(c.sapps.lambda, 0.075);
+  EXPECT_EQ(c.sapps.c_hm, 3.0);
+  EXPECT_EQ(c.sapps.eta, 1e-12);
+  EXPECT_EQ(c.caps.lambda_t, 0.5);
+  EXPECT_EQ(c.caps.lambda_s, 0.05);
+  EXPECT_EQ(c.caps.sigma, 100.0);
+  EXPECT_EQ(c.lipsnet.k_init, 0.3);
+  EXPECT_EQ(c.lipsnet.lambda, 1e-7);
+  EXPECT_EQ(c.lipsnet.eps, 1e-4);
+  EXPECT_EQ(c.lipsnet.lr_k, 1e-7);
+  EXPECT_EQ(c.lipsnet.k_hidden, 192);
+  EXPECT_EQ(c.train.total_steps, 3'840'000);
+  EXPECT_EQ(c.train.steps_per_epoch, 3200);
+  EXPECT_EQ(c.train.envs, 50);
+  EXPECT_EQ(c.eval.episodes, 50);
+  EXPECT_EQ(c.eval.every_epochs, 1);
+  // The reference env otherwise (configs/thesis.toml), apart from the keys the file writes differently.
+  const AoConfig thesis = load_ao_config("thesis", {}, kConfigDir);
+  EXPECT_EQ(ao_config_differences(c.ao, thesis), (std::vector<std::string>{"sim.precision", "sim.seed"}));
+}
+
+TEST(TrainPresets, V5AndV500HaveTheirOwnValues) {
+  const TrainConfig v5 = load("ao/v5/caps");
+  EXPECT_EQ(v5.ao.atmosphere.velocity, 5.0);
+  EXPECT_EQ(v5.env.stack, 9);
+  EXPECT_EQ(v5.network.hidden, 480);
+  EXPECT_EQ(v5.ppo.clip, 0.10);
+  EXPECT_EQ(v5.ppo.batch_size, 256);
+  EXPECT_EQ(v5.caps.lambda_t, 0.1);
+  EXPECT_EQ(v5.sapps.lambda, 0.05);
+  EXPECT_EQ(v5.sapps.c_hm, 7.0);
+  EXPECT_EQ(v5.lipsnet.k_init, 3.0);
+  EXPECT_EQ(v5.lipsnet.lambda, 1e-5);
+  EXPECT_EQ(v5.lipsnet.k_hidden, 256);
+
+  const TrainConfig v500 = load("ao/v500/lipsnet_g");
+  EXPECT_EQ(v500.ao.atmosphere.velocity, 500.0);
+  EXPECT_EQ(v500.ao.atmosphere.r0, 0.10);
+  EXPECT_EQ(v500.env.stack, 7);
+  EXPECT_EQ(v500.network.hidden, 320);
+  EXPECT_EQ(v500.ppo.clip, 0.05);
+  EXPECT_EQ(v500.ppo.batch_size, 128);
+  EXPECT_EQ(v500.sapps.lambda, 0.05);
+  EXPECT_EQ(v500.sapps.c_hm, 1.0);
+  EXPECT_EQ(v500.caps.lambda_t, 0.5);
+  EXPECT_EQ(v500.lipsnet.k_init, 3.0);
+  EXPECT_EQ(v500.lipsnet.lambda, 1e-3);
+  EXPECT_EQ(v500.lipsnet.k_hidden, 192);
+}
+
+// Quasi-static: the 50 m/s hyperparameters with a frozen screen at D/r0 = 2 (r0 = 0.25) or 5 (r0 = 0.10).
+TEST(TrainPresets, QuasiStaticIsTheV50RunOnAFrozenScreen) {
+  struct Case {
+    const char* folder;
+    double r0, d_over_r0;
+  };
+  for (const Case& k : {Case{"quasi_static_dr0_2", 0.25, 2.0}, Case{"quasi_static_dr0_5", 0.10, 5.0}}) {
+    const std::string folder = k.folder;
+    TrainConfig qs = load("ao/" + folder + "/sapps");
+    EXPECT_EQ(qs.ao.atmosphere.mode, "quasi_static") << folder;
+    EXPECT_EQ(qs.ao.atmosphere.r0, k.r0) << folder;
+    EXPECT_DOUBLE_EQ(qs.ao.sim.telescope_diameter / qs.ao.atmosphere.r0, k.d_over_r0) << folder;
+    qs.ao.atmosphere.mode = "dynamic";
+    qs.ao.atmosphere.r0 = 0.10;
+    EXPECT_EQ(train_config_to_toml(qs), train_config_to_toml(load("ao/v50/sapps"))) << folder;
+  }
+}
+
+TEST(TrainPresets, MandatoryKeysExist) {
+  const std::vector<std::string> keys = train_config_keys();
+  for (const char* key : {"train.total_steps", "train.threads", "train.envs", "eval.episodes", "env.preset", "env.stack",
+                          "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
+    EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
+  // One entry per member: env 2, network 6, ppo 16, regulariser 1, sapps 5, caps 4, lipsnet 6, train 5, eval 3.
+  EXPECT_EQ(keys.size(), 48u);
+  std::vector<std::string> sorted = keys;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";
+}
+
+TEST(TrainPresets, EmptyNameIsTheDefaultsAndAPathIsAFile) {
+  EXPECT_EQ(train_config_to_toml(load("")), train_config_to_toml(TrainConfig{}));
+  const TrainConfig by_path = load_train_config(kConfigDir + "/ao/v5/ppo.toml", {}, kConfigDir);
+  EXPECT_EQ(by_path.ao.atmosphere.velocity, 5.0);
+  // A partial file keeps the defaults, and the AO env of its preset, for what it leaves out.
+  const TrainConfig partial = load(write_temp("[env]\npreset = \"physical\"\n[ppo]\nlr = 3e-4\n[atmosphere]\nr0 = 0.2\n"));
+  EXPECT_EQ(partial.ppo.lr, 3e-4);
+  EXPECT_EQ(partial.ppo.clip, TrainConfig{}.ppo.clip);
+  EXPECT_EQ(partial.ao.fiber.type, "single_mode");  // from physical.toml
+  EXPECT_EQ(ao_config_differences(partial.ao, load_ao_config("physical", {}, kConfigDir)),
+            std::vector<std::string>{"atmosphere.r0"});
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Overrides
+// ---------------------------------------------------------------------------------------------------
+
+TEST(TrainOverrides, EveryTypeOfTrainKey) {
+  TrainConfig c;
+  apply_train_override(c, "ppo.lr=3e-4");  // float
+  EXPECT_EQ(c.ppo.lr, 3e-4);
+  apply_train_override(c, "ppo.vf_coef=1");  // an integer for a float
+  EXPECT_EQ(c.ppo.vf_coef, 1.0);
+  apply_train_override(c, "network.log_std_init=-1.5");  // negative float
+  EXPECT_EQ(c.network.log_std_init, -1.5);
+  apply_train_override(c, "train.envs=8");  // int
+  EXPECT_EQ(c.train.envs, 8);
+  apply_train_override(c, "train.total_steps=123456789012");  // 64-bit int
+  EXPECT_EQ(c.train.total_steps, 123456789012LL);
+  apply_train_override(c, "eval.seed_offset=8000000000000000000");  // unsigned 64-bit
+  EXPECT_EQ(c.eval.seed_offset, 8000000000000000000ULL);
+  apply_train_override(c, "ppo.rew_norm=false");  // bool
+  EXPECT_FALSE(c.ppo.rew_norm);
+  apply_train_override(c, "regulariser.kind=caps");  // enum, bare
+  EXPECT_EQ(c.regulariser.kind, "caps");
+  apply_train_override(c, "regulariser.kind=\"lipsnet_l\"");  // enum, quoted
+  EXPECT_EQ(c.regulariser.kind, "lipsnet_l");
+  apply_train_override(c, "env.preset=configs/my env.toml");  // free string
+  EXPECT_EQ(c.env.preset, "configs/my env.toml");
+  apply_train_override(c, "  train.threads = 16  ");  // spaces
+  EXPECT_EQ(c.train.threads, 16);
+  apply_train_override(c, "lipsnet.apply_k_regulariser=false");  // the reference's dead λK²
+  EXPECT_FALSE(c.lipsnet.apply_k_regulariser);
+}
+
+TEST(TrainOverrides, AoKeysGoToTheEnvConfig) {
+  TrainConfig c;
+  apply_train_override(c, "atmosphere.velocity=500");
+  EXPECT_EQ(c.ao.atmosphere.velocity, 500.0);
+  apply_train_override(c, "sim.precision=float64");
+  EXPECT_EQ(c.ao.sim.precision, "float64");
+  apply_train_override(c, "atmosphere.mode=quasi_static");
+  EXPECT_EQ(c.ao.atmosphere.mode, "quasi_static");
+}
+
+TEST(TrainOverrides, AppliedInOrderAfterTheFile) {
+  const TrainConfig c = load("ao/v50/sapps", {"ppo.lr=1e-5", "ppo.lr=2e-5", "atmosphere.velocity=5", "train.threads=8",
+                                              "sim.precision=float64"});
+  EXPECT_EQ(c.ppo.lr, 2e-5);
+  EXPECT_EQ(c.ao.atmosphere.velocity, 5.0);
+  EXPECT_EQ(c.train.threads, 8);
+  EXPECT_EQ(c.ao.sim.precision, "float64");
+  EXPECT_EQ(c.sapps.c_hm, 3.0);  // the file's value survives
+  EXPECT_EQ(c.env.stack, 7);
+}
+
+// An env.preset override picks the AO preset the file's AO sections then apply to.
+TEST(TrainOverrides, EnvPresetOverrideIsReadFirst) {
+  const TrainConfig c = load("ao/v500/ppo", {"env.preset=physical"});
+  EXPECT_EQ(c.env.preset, "physical");
+  EXPECT_EQ(c.ao.fiber.type, "single_mode");           // physical.toml
+  EXPECT_EQ(c.ao.atmosphere.velocity, 500.0);          // the file, on top of it
+  EXPECT_EQ(c.ao.sim.precision, "float32");
+  EXPECT_EQ(c.ao.observation.dtype, "float16");        // the file writes it; physical has float32
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Round trip and docs
+// ---------------------------------------------------------------------------------------------------
+
+void expect_round_trip(const TrainConfig& c) {
+  const std::string text = train_config_to_toml(c);
+  const TrainConfig back = load(write_temp(text));
+  EXPECT_EQ(train_config_to_toml(back), text);
+  EXPECT_TRUE(ao_config_differences(back.ao, c.ao).empty());
+  for (const std::vector<std::string>& keys : {train_config_keys(), ao_config_keys()})
+    for (const std::string& key : keys) {
+      const std::string section = key.substr(0, key.find('.')), leaf = key.substr(key.find('.') + 1);
+      const auto at = text.find("\n[" + section + "]\n");
+      ASSERT_NE(at, std::string::npos) << section;
+      EXPECT_NE(text.find("\n" + leaf + " = ", at), std::string::npos) << key;
+    }
+}
+
+TEST(TrainRoundTrip, PresetsAndAwkwardValues) {
+  expect_round_trip(load("ao/v50/sapps"));
+  expect_round_trip(load("ao/quasi_static_dr0_2/lipsnet_l"));
+  TrainConfig odd = load("ao/v5/caps", {"env.preset=physical"});
+  odd.ppo.lr = 0.1 + 0.2;  // 0.30000000000000004: needs all 17 digits
+  odd.sapps.eta = 1.0 / 3.0 * 1e-12;
+  odd.train.total_steps = 900'719'925'474;
+  odd.eval.seed_offset = 8'999'999'999'999'999'999ULL;
+  odd.caps.sigma = 1e6;
+  odd.ao.atmosphere.r0 = 0.1 + 0.7;
+  validate_train_config(odd);
+  expect_round_trip(odd);
+  const TrainConfig back = load(write_temp(train_config_to_toml(odd)));
+  EXPECT_EQ(back.ppo.lr, odd.ppo.lr);
+  EXPECT_EQ(back.eval.seed_offset, odd.eval.seed_offset);
+  EXPECT_EQ(back.ao.fiber.type, "single_mode");
+}
+
+TEST(TrainDocs, DocsFileIsTheGeneratedReference) {
+  const std::string path = std::filesystem::path(kConfigDir).parent_path().string() + "/docs/train-config.md";
+  const std::string generated = train_config_reference_markdown();
+  const char* regenerate = std::getenv("SAPPS_REGENERATE_DOCS");
+  if (regenerate && std::string(regenerate) == "1") {
+    std::ofstream(path) << generated;
+    GTEST_SKIP() << "rewrote " << path;
+  }
+  EXPECT_TRUE(read_file(path) == generated)
+      << path << " differs from train_config_reference_markdown(); regenerate it with\n"
+      << "  SAPPS_REGENERATE_DOCS=1 <build>/tests/test_exp --gtest_filter=TrainDocs.*";
+}
+
+TEST(TrainDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {
+  const std::string md = train_config_reference_markdown();
+  for (const std::string& key : train_config_keys()) EXPECT_NE(md.find("| `" + key + "` |"), std::string::npos) << key;
+  EXPECT_NE(md.find("| `ppo.lr` | float | `1e-6` | in (0, 1] |"), std::string::npos);
+  EXPECT_NE(md.find("| `ppo.clip` | float | `0.05` | in (0, 1) |"), std::string::npos);
+  EXPECT_NE(md.find("| `train.envs` | int | `50` | in [1, 4096] |"), std::string::npos);
+  EXPECT_NE(md.find("| `train.threads` | int | `1` | in [1, 256] |"), std::string::npos);
+  EXPECT_NE(md.find("| `eval.episodes` | int | `50` | in [1, 100000] |"), std::string::npos);
+  EXPECT_NE(md.find("| `regulariser.kind` | enum | `none` | `none` \\| `sapps` \\| `caps` \\| `lipsnet_g` \\| `lipsnet_l` |"),
+            std::string::npos);
+  EXPECT_NE(md.find("| `env.preset` | string | `\"thesis\"` | any string |"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sapps
