@@ -13,6 +13,9 @@ endif()
 set(SAPPS_ARCH_FLAGS -mavx2 -mfma)
 add_compile_options(-Wall -Wextra ${SAPPS_ARCH_FLAGS} -fopenmp-simd)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+# Programs record only the shared libraries they use: binaries that never call LibTorch do not load
+# it (it costs ~0.8 s at start-up).
+add_link_options(-Wl,--as-needed)
 
 option(SAPPS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SAPPS_BUILD_BENCH "Build the Google Benchmark programs" ON)
@@ -25,6 +28,7 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); used only by rl/
 
 # One static library per floor; each floor links only the floors below it.
 function(sapps_floor name dir)
@@ -47,10 +51,24 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp 
   COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512dq;-mavx512bw;-mprefer-vector-width=512")
 sapps_floor(sapps_envs envs sapps_optics PkgConfig::TOMLPP nlohmann_json::nlohmann_json)
 sapps_floor(sapps_control control sapps_envs)
+# LibTorch stays inside rl/ (networks, PPO, regularisers); rl's headers that exp/ and apps/ include
+# are torch-free.
+sapps_floor(sapps_rl rl sapps_envs ${TORCH_LIBRARIES})
+# exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only
+# read configs do not load it (Torch's CMake forces libtorch_cpu into every binary that links it).
+set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp)
+add_library(sapps_exp_config STATIC ${exp_config_srcs})
+target_include_directories(sapps_exp_config PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(sapps_exp_config PUBLIC sapps_envs)
+file(GLOB exp_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/exp/*.cpp)
+list(REMOVE_ITEM exp_srcs ${exp_config_srcs})
+add_library(sapps_exp STATIC ${exp_srcs})
+target_include_directories(sapps_exp PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(sapps_exp PUBLIC sapps_exp_config sapps_rl sapps_control)
 
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/*.cpp)
 add_executable(sapps ${app_srcs})
-target_link_libraries(sapps PRIVATE sapps_control CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(sapps PRIVATE sapps_exp CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(sapps PRIVATE SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/configs")
 
 if(SAPPS_BUILD_TESTS)

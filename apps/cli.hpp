@@ -34,5 +34,6 @@ void add_baseline_command(CLI::App& app);
 void add_bench_commands(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
+void add_train_commands(CLI::App& app);
 
 }  // namespace sapps::cli

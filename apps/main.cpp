@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cli::add_bench_commands(app);
   cli::add_render_command(app);
   cli::add_demo_command(app);
+  cli::add_train_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

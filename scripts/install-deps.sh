@@ -7,6 +7,7 @@ packages=(
   libeigen3-dev libfftw3-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libpng-dev
+  libtorch-dev libgloo-dev libopenblas0-pthread
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -8,7 +8,13 @@ foreach(dir ${test_dirs})
     file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
     if(srcs)
       add_executable(test_${name} ${srcs})
-      target_link_libraries(test_${name} PRIVATE sapps_control nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+      # Only tests/rl/ links LibTorch (its start-up costs ~0.8 s per test process).
+      if(name STREQUAL "rl")
+        set(floor sapps_exp)
+      else()
+        set(floor sapps_exp_config sapps_control)
+      endif()
+      target_link_libraries(test_${name} PRIVATE ${floor} nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
       target_compile_definitions(test_${name} PRIVATE
         SAPPS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
         SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/configs"

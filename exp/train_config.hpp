@@ -1,0 +1,39 @@
+#pragma once
+// Everything a training run reads: the env (an AO preset plus its keys), the networks, PPO and the
+// smoothness terms, run length and threads, evaluation. Plain data; exp/train_config_io.hpp loads
+// it from TOML (configs/ao/...) with `--set` overrides and range checks.
+#include <cstdint>
+#include <string>
+
+#include "envs/ao_config.hpp"
+#include "rl/ppo_config.hpp"
+
+namespace sapps {
+
+struct TrainConfig {
+  struct Env {
+    std::string preset = "thesis";    // AO preset the [sim], [atmosphere], ... sections of this file override
+    int stack = 7;                    // frame stack k of observations and actions (spec §4.1)
+  } env;
+  AoConfig ao;                        // the env's own keys (sections sim, atmosphere, dm, ...)
+  NetworkConfig network;
+  PpoConfig ppo;
+  RegulariserConfig regulariser;
+  SappsConfig sapps;
+  CapsConfig caps;
+  LipsNetConfig lipsnet;
+  struct Train {
+    int64_t total_steps = 3'840'000;  // env steps (1200 epochs × 3200 in the thesis)
+    int64_t steps_per_epoch = 3200;
+    int envs = 50;                    // training envs
+    int threads = 1;                  // env stepping threads (torch and BLAS stay single-threaded)
+    int checkpoint_every_epochs = 10;
+  } train;
+  struct Eval {
+    int episodes = 50;                // deterministic test episodes per evaluation, one per test env
+    int every_epochs = 1;
+    uint64_t seed_offset = 1'000'000'007;  // test envs are seeded with seed + offset: apart from training
+  } eval;
+};
+
+}  // namespace sapps

@@ -1,0 +1,300 @@
+#include "exp/train_run.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <sstream>
+
+#include "control/controller.hpp"
+#include "core/atomic_file.hpp"
+#include "core/error.hpp"
+#include "envs/ao_env.hpp"
+#include "envs/frame_stack.hpp"
+#include "exp/train_config_io.hpp"
+#include "rl/smoothness.hpp"
+
+namespace sapps {
+
+namespace {
+
+uint64_t test_seed(const TrainConfig& c, uint64_t seed) { return seed + c.eval.seed_offset; }
+
+std::vector<std::unique_ptr<Env>> make_envs(const TrainConfig& c, const std::shared_ptr<const AoSystem>& system, int n,
+                                            uint64_t seed) {
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<FrameStack>(AoEnv::create(system, i, seed), c.env.stack));
+  return envs;
+}
+
+// Metrics of one set of test episodes: actions[e] = T × A executed actions, couplings and returns.
+EvalResult summarise(const std::vector<std::vector<double>>& actions, const std::vector<double>& coupling_sums,
+                     const std::vector<int>& lengths, const std::vector<double>& returns, int A) {
+  EvalResult r;
+  r.episodes = int(returns.size());
+  double coupling = 0, steps = 0;
+  for (size_t e = 0; e < returns.size(); ++e) {
+    coupling += coupling_sums[e];
+    steps += lengths[e];
+    r.return_mean += returns[e] / double(returns.size());
+  }
+  r.coupling_mean = steps > 0 ? coupling / steps : std::numeric_limits<double>::quiet_NaN();
+  r.action_fluctuation = action_fluctuation(actions, A);
+  // Sm per action dimension over the episodes, then the mean over dimensions (the reference has no
+  // AO Sm; its MuJoCo code used dimension 0 only).
+  double sm = 0;
+  for (int j = 0; j < A; ++j) {
+    std::vector<std::vector<double>> signal(actions.size());
+    for (size_t e = 0; e < actions.size(); ++e)
+      for (size_t t = 0; t * A < actions[e].size(); ++t) signal[e].push_back(actions[e][t * A + j]);
+    sm += smoothness_sm(signal) / A;
+  }
+  r.smoothness_sm = sm;
+  return r;
+}
+
+// Keeps the first `epochs_kept` + 1 records (epochs 0..k) of metrics.jsonl and rewrites metrics.csv
+// from them: a resumed run continues the logs from its checkpoint.
+void trim_logs(const std::string& dir, int epochs_kept, std::vector<nlohmann::json>& kept) {
+  std::ifstream in(dir + "/metrics.jsonl");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    try {
+      nlohmann::json j = nlohmann::json::parse(line);
+      if (j.value("epoch", -1) <= epochs_kept) kept.push_back(j);
+    } catch (const std::exception&) {
+      break;  // a half-written last line of a killed run
+    }
+  }
+}
+
+const std::vector<std::string>& csv_columns() {
+  static const std::vector<std::string> cols = {
+      "epoch",        "steps",          "train_return", "test_coupling_mean", "test_return", "test_action_fluctuation",
+      "test_sm",      "loss_clip",      "loss_vf",      "entropy",            "loss_reg",    "lipsnet_k",
+      "steps_per_s",  "wall_s"};
+  return cols;
+}
+
+std::string csv_line(const nlohmann::json& j) {
+  std::string s;
+  for (size_t i = 0; i < csv_columns().size(); ++i) {
+    if (i) s += ",";
+    const auto it = j.find(csv_columns()[i]);
+    if (it != j.end() && !it->is_null()) s += it->dump();
+  }
+  return s + "\n";
+}
+
+class EpochLogs {
+ public:
+  EpochLogs(const std::string& dir, bool resume, int resume_epoch) : dir_(dir) {
+    std::vector<nlohmann::json> kept;
+    if (resume && resume_epoch >= 0) trim_logs(dir, resume_epoch, kept);
+    std::string jsonl, csv;
+    for (const auto& c : csv_columns()) csv += (csv.empty() ? "" : ",") + c;
+    csv += "\n";
+    for (const auto& j : kept) jsonl += j.dump() + "\n", csv += csv_line(j);
+    write_file_atomically(dir + "/metrics.jsonl", jsonl);
+    write_file_atomically(dir + "/metrics.csv", csv);
+    jsonl_.open(dir + "/metrics.jsonl", std::ios::app);
+    csv_.open(dir + "/metrics.csv", std::ios::app);
+  }
+  void write(const nlohmann::json& j) {
+    jsonl_ << j.dump() << "\n" << std::flush;
+    csv_ << csv_line(j) << std::flush;
+  }
+
+ private:
+  std::string dir_;
+  std::ofstream jsonl_, csv_;
+};
+
+}  // namespace
+
+PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
+  PpoRun r;
+  r.network = c.network;
+  r.ppo = c.ppo;
+  r.regulariser = c.regulariser;
+  r.sapps = c.sapps;
+  r.caps = c.caps;
+  r.lipsnet = c.lipsnet;
+  r.total_steps = c.train.total_steps;
+  r.steps_per_epoch = c.train.steps_per_epoch;
+  r.checkpoint_every_epochs = c.train.checkpoint_every_epochs;
+  r.eval_every_epochs = c.eval.every_epochs;
+  r.seed = seed;
+  r.stack = c.env.stack;
+  r.frame_obs_dim = c.ao.detector.pixels * c.ao.detector.pixels;
+  r.config_toml = train_config_to_toml(c);
+  return r;
+}
+
+EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes) {
+  const int n = episodes > 0 ? episodes : c.eval.episodes;
+  auto system = std::make_shared<const AoSystem>(c.ao);
+  const uint64_t ts = test_seed(c, seed);
+  VectorEnv envs(make_envs(c, system, n, ts), c.train.threads);
+  const int A = envs.action_space().size();
+  const auto& low = envs.action_space().low;
+  const auto& high = envs.action_space().high;
+  std::vector<double> obs, mu, act(size_t(n) * A);
+  std::vector<Info> infos;
+  envs.reset(ts, obs, infos);
+  std::vector<std::vector<double>> actions(n);
+  std::vector<double> coupling(n, 0.0), returns(n, 0.0);
+  std::vector<int> lengths(n, 0);
+  std::vector<uint8_t> done(n, 0);
+  VectorStep vs;
+  for (int remaining = n; remaining > 0;) {
+    policy.mean_actions(obs, n, mu);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < A; ++j) act[size_t(i) * A + j] = std::clamp(double(float(mu[size_t(i) * A + j])), low[j], high[j]);
+    envs.step(act, vs);
+    for (int i = 0; i < n; ++i) {
+      if (done[i]) continue;
+      actions[i].insert(actions[i].end(), act.begin() + size_t(i) * A, act.begin() + size_t(i + 1) * A);
+      returns[i] += vs.rewards[i];
+      if (vs.infos[i].has("coupling")) coupling[i] += vs.infos[i].get("coupling");
+      ++lengths[i];
+      if (vs.terminated[i] || vs.truncated[i]) done[i] = 1, --remaining;
+    }
+    obs = vs.obs;
+  }
+  return summarise(actions, coupling, lengths, returns, A);
+}
+
+EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& name, int episodes) {
+  const int n = episodes > 0 ? episodes : c.eval.episodes;
+  auto system = std::make_shared<const AoSystem>(c.ao);
+  const uint64_t ts = test_seed(c, seed);
+  std::vector<std::vector<double>> actions(n);
+  std::vector<double> coupling(n, 0.0), returns(n, 0.0);
+  std::vector<int> lengths(n, 0);
+  for (int i = 0; i < n; ++i) {
+    auto env = AoEnv::create(system, i, ts);
+    std::vector<double> obs;
+    Info info;
+    env->reset(ts, obs, info);  // the same screens as the policy's test episodes
+    auto controller = make_controller(name, *system, ts + uint64_t(i));
+    controller->reset(*env);
+    Transition t;
+    do {
+      controller->step(*env, t);
+      returns[i] += t.reward;
+      if (t.info.has("coupling")) coupling[i] += t.info.get("coupling");
+      ++lengths[i];
+      actions[i].insert(actions[i].end(), env->action_space().size(), 0.0);  // no RL action
+    } while (!t.terminated && !t.truncated);
+  }
+  return summarise(actions, coupling, lengths, returns, system->action_dim());
+}
+
+nlohmann::json eval_json(const EvalResult& r) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  return {{"coupling_mean", num(r.coupling_mean)},
+          {"return_mean", num(r.return_mean)},
+          {"action_fluctuation", num(r.action_fluctuation)},
+          {"sm", num(r.smoothness_sm)},
+          {"episodes", r.episodes}};
+}
+
+nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
+                            std::ostream& progress, bool tty) {
+  std::filesystem::create_directories(out_dir);
+  PpoRun run = make_ppo_run(c, seed);
+  run.out_dir = out_dir;
+  const bool have_checkpoint = std::filesystem::exists(out_dir + "/checkpoint.pt");
+  run.resume = resume && have_checkpoint;
+  if (!resume && have_checkpoint)
+    throw InputError(out_dir + " already holds a run (checkpoint.pt); use --resume to continue it or another --out");
+  if (run.resume) {
+    // The stored configuration must be the one asked for: a resumed run is the same run.
+    const std::string stored = LoadedPolicy::stored_config(out_dir + "/checkpoint.pt");
+    if (stored != run.config_toml)
+      throw ConfigError("--resume", "the configuration differs from the one " + out_dir +
+                                        "/checkpoint.pt was trained with (see " + out_dir + "/config.toml)");
+  }
+  write_file_atomically(out_dir + "/config.toml", run.config_toml);
+
+  auto system = std::make_shared<const AoSystem>(c.ao);
+  VectorEnv envs(make_envs(c, system, c.train.envs, seed), c.train.threads);
+
+  std::unique_ptr<EpochLogs> logs;
+  bool logs_open = false;
+  EpochSink sink = [&](const nlohmann::json& rec) {
+    if (!logs_open) {
+      // The first record after a resume is the epoch after the checkpoint's.
+      logs = std::make_unique<EpochLogs>(out_dir, run.resume, rec.value("epoch", 0) - 1);
+      logs_open = true;
+    }
+    logs->write(rec);
+    if (!tty) {
+      progress << "epoch " << rec.value("epoch", 0) << " steps " << rec.value("steps", int64_t(0));
+      if (rec.contains("test_coupling_mean") && rec["test_coupling_mean"].is_number())
+        progress << " test_coupling " << rec["test_coupling_mean"].get<double>();
+      progress << " steps/s " << rec.value("steps_per_s", 0.0) << std::endl;
+    }
+  };
+  auto show = [&](int64_t steps, int64_t total, double rate) {
+    if (!tty) return;
+    const double frac = total > 0 ? double(steps) / double(total) : 1.0;
+    const int width = 30, filled = int(frac * width);
+    const double eta = rate > 0 ? double(total - steps) / rate : 0.0;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "\r[%-*s] %5.1f%%  %lld/%lld steps  %.0f steps/s  ETA %dm%02ds ", width,
+                  std::string(size_t(filled), '#').c_str(), 100 * frac, (long long)steps, (long long)total, rate,
+                  int(eta) / 60, int(eta) % 60);
+    progress << buf << std::flush;
+  };
+  Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p); };
+  const TrainSummary s = train_ppo(run, envs, evaluate, sink, show);
+  if (tty) progress << "\n";
+  nlohmann::json out = {{"test_coupling_mean", eval_json(s.last_eval)["coupling_mean"]},
+                        {"test_action_fluctuation", eval_json(s.last_eval)["action_fluctuation"]},
+                        {"test_return", eval_json(s.last_eval)["return_mean"]},
+                        {"test_sm", eval_json(s.last_eval)["sm"]},
+                        {"steps", s.steps},
+                        {"epochs", s.epochs},
+                        {"wall_s", s.wall_s},
+                        {"steps_per_s", s.steps_per_s},
+                        {"seed", seed},
+                        {"resumed_from_epoch", s.resumed_from_epoch}};
+  write_file_atomically(out_dir + "/result.json", out.dump() + "\n");
+  return out;
+}
+
+nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
+                                   const std::string& config_dir) {
+  const std::string toml = LoadedPolicy::stored_config(checkpoint);
+  const std::string tmp = std::filesystem::temp_directory_path() / ("sapps-eval-" + std::to_string(::getpid()) + ".toml");
+  write_file_atomically(tmp, toml);
+  TrainConfig c;
+  try {
+    c = load_train_config(tmp, {}, config_dir);
+  } catch (...) {
+    std::filesystem::remove(tmp);
+    throw;
+  }
+  std::filesystem::remove(tmp);
+  PpoRun run = make_ppo_run(c, seed);
+  // The env's spaces decide the dimensions.
+  auto system = std::make_shared<const AoSystem>(c.ao);
+  FrameStack probe(AoEnv::create(system, 0, seed), c.env.stack);
+  auto policy = LoadedPolicy::load(checkpoint, probe.observation_space().size(), probe.action_space().size(), run);
+  const EvalResult r = evaluate_policy(c, seed, *policy, episodes);
+  const EvalResult flat = evaluate_controller(c, seed, "flat", episodes);
+  nlohmann::json j = eval_json(r);
+  j["flat_coupling_mean"] = eval_json(flat)["coupling_mean"];
+  j["seed"] = seed;
+  return j;
+}
+
+}  // namespace sapps

@@ -1,0 +1,41 @@
+#pragma once
+// A training run of the AO env from a TrainConfig: the training envs (one shared optical system,
+// frame-stacked), the test envs (seeded apart from training, the same screens at every
+// evaluation), per-epoch logs (CSV and JSONL in the output folder, trimmed back to the checkpoint on
+// --resume), and the final summary JSON. Also evaluation of a saved checkpoint, and the classical
+// controllers on the same test screens.
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "exp/train_config.hpp"
+#include "rl/ppo.hpp"
+
+namespace sapps {
+
+// The PPO settings of a config.
+PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed);
+
+// Trains; writes out_dir/{config.toml, metrics.csv, metrics.jsonl, checkpoint.pt, replay.bin}.
+// Returns the summary: test_coupling_mean, test_action_fluctuation, test_return, test_sm, steps,
+// wall_s, steps_per_s, epochs, seed, resumed_from_epoch. `progress` gets status text; tty selects a
+// rewritten progress line rather than one line per epoch.
+nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
+                            std::ostream& progress, bool tty);
+
+// Deterministic test episodes of a policy on the config's test envs (eval.episodes, or `episodes` if > 0).
+EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes = 0);
+
+// The same test envs and steps driven by a classical controller ("flat", "shack-hartmann", ...).
+EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& controller, int episodes = 0);
+
+// `sapps eval`: loads the checkpoint and the config stored in it, and evaluates (episodes > 0
+// overrides eval.episodes). The JSON has the test metrics and the flat-mirror figures beside them.
+nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
+                                   const std::string& config_dir);
+
+nlohmann::json eval_json(const EvalResult& r);
+
+}  // namespace sapps

@@ -1,0 +1,74 @@
+#pragma once
+// The actor and critic networks (LibTorch; included only by rl/*.cpp).
+//
+// AO (spec §4.2): the state is [obs frames (stack × obs_dim), action frames (stack × act_dim)]; an
+// obs head and an action head (Linear-ReLU-Linear-ReLU, width H each) are concatenated (2H) and a
+// combiner (three Linear-ReLU layers of width ⌊2H/3⌋) gives the features. MLP (spec §4.3): two
+// Linear-activation layers of width H. The actor's mean is max_action·tanh(Linear(features)) (or the
+// plain Linear when max_action is 0) with a state-independent log σ; the critic is a separate
+// network of the same shape with V = Linear(features → 1). LipsNet-G/-L (spec §3) wrap the actor's
+// combiner: y = tanh(K(x)·f(x)/(‖∂f/∂x‖_F + ε)).
+#include <torch/torch.h>
+
+#include "rl/ppo_config.hpp"
+
+namespace sapps {
+
+// Where the parts of a state vector are: stack > 0 means the AO layout of FrameStack.
+struct StateLayout {
+  int state_dim = 0;
+  int stack = 0, obs_dim = 0, act_dim = 0;  // frames of obs_dim observations and act_dim actions
+  int obs_block() const { return stack * obs_dim; }
+};
+
+// A stack of Linear layers with one activation after every layer (also the last): the heads,
+// combiners and MLP trunks all have this shape.
+struct DenseStackImpl : torch::nn::Module {
+  DenseStackImpl(const std::vector<int>& sizes, const std::string& activation);
+  torch::Tensor forward(torch::Tensor x);
+  std::vector<torch::nn::Linear> layers;
+  std::string activation;
+};
+TORCH_MODULE(DenseStack);
+
+// The features of one network (actor or critic trunk).
+struct TrunkImpl : torch::nn::Module {
+  TrunkImpl(const NetworkConfig& net, const StateLayout& layout, bool lipsnet, const LipsNetConfig& lips, bool global_k);
+  torch::Tensor forward(const torch::Tensor& state);
+  int features() const { return features_; }
+
+  StateLayout layout;
+  DenseStack obs_head{nullptr}, act_head{nullptr}, combiner{nullptr}, mlp{nullptr};
+  // LipsNet
+  bool lipsnet = false, global_k = true;
+  double lips_eps = 1e-4;
+  torch::Tensor k_param;            // LipsNet-G: K = softplus(k_param)
+  DenseStack k_net{nullptr};        // LipsNet-L: hidden Tanh layers ...
+  torch::nn::Linear k_out{nullptr}; // ... and a Softplus output
+  torch::Tensor last_k;             // K of the last forward (B × 1), for the λK² term
+  int features_ = 0;
+};
+TORCH_MODULE(Trunk);
+
+// ‖∂f/∂x‖_F per sample for f = relu(W3 relu(W2 relu(W1 x + b1) + b2) + b3), in closed form:
+// J = D3 W3 D2 W2 D1 W1 with D_k the 0/1 masks of the pre-activations; ‖J‖_F² = Σ (P G) ⊙ P with
+// P = D3 W3 D2 W2 D1 and G = W1 W1ᵀ. Differentiable in the weights (the masks are constants).
+torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x);
+
+struct ActorCriticImpl : torch::nn::Module {
+  ActorCriticImpl(const NetworkConfig& net, const RegulariserConfig& reg, const LipsNetConfig& lips,
+                  const StateLayout& layout, int action_dim);
+  torch::Tensor mean(const torch::Tensor& state);   // μ(s), B × action_dim
+  torch::Tensor value(const torch::Tensor& state);  // V(s), B
+  torch::Tensor std() const { return log_std.exp(); }
+  std::vector<torch::Tensor> k_parameters();        // LipsNet's K (own learning rate); empty otherwise
+  std::vector<torch::Tensor> other_parameters();
+
+  NetworkConfig net;
+  Trunk actor{nullptr}, critic{nullptr};
+  torch::nn::Linear mu{nullptr}, v{nullptr};
+  torch::Tensor log_std;
+};
+TORCH_MODULE(ActorCritic);
+
+}  // namespace sapps

@@ -1,0 +1,597 @@
+// PPO as the thesis's experiments ran it (Tianshou 0.5.1 semantics, spec §5.1), with the SAPPS,
+// CAPS and LipsNet terms. Read top to bottom: set-up, collect, returns (GAE), learn, epoch
+// bookkeeping, checkpoints.
+#include "rl/ppo.hpp"
+
+#include <c10/core/InferenceMode.h>
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <numeric>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/atomic_file.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "rl/gae.hpp"
+#include "rl/networks.hpp"
+#include "rl/regularisers.hpp"
+#include "rl/running_mean_std.hpp"
+
+namespace sapps {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kLog2Pi = 1.8378770664093453;
+
+torch::Tensor to_tensor(const std::vector<float>& v, int64_t rows, int64_t cols) {
+  return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32).clone();
+}
+
+torch::Tensor to_tensor(const std::vector<double>& v, int64_t rows, int64_t cols) {
+  return torch::from_blob(const_cast<double*>(v.data()), {rows, cols}, torch::kFloat64).to(torch::kFloat32);
+}
+
+// Σ over action dimensions of log N(a; μ, σ²) (the reference's Independent(Normal, 1)).
+torch::Tensor log_prob(const torch::Tensor& a, const torch::Tensor& mu, const torch::Tensor& log_std) {
+  const torch::Tensor z = (a - mu) * torch::exp(-log_std);
+  return (-0.5 * z * z - log_std - 0.5 * kLog2Pi).sum(1);
+}
+
+StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
+  StateLayout l;
+  l.state_dim = state_dim;
+  if (run.stack > 0) {
+    l.stack = run.stack;
+    l.obs_dim = run.frame_obs_dim;
+    l.act_dim = action_dim;
+    if (run.stack * (run.frame_obs_dim + action_dim) != state_dim)
+      throw InputError("ppo: state of " + std::to_string(state_dim) + " values is not stack " +
+                       std::to_string(run.stack) + " x (obs " + std::to_string(run.frame_obs_dim) + " + action " +
+                       std::to_string(action_dim) + ")");
+  }
+  return l;
+}
+
+void set_torch_threads() {
+  // One thread per process for torch and BLAS; parallelism comes from the env threads. Debian's
+  // libtorch calls BLAS through libblas.so.3: with OpenBLAS behind it (libopenblas0-pthread, installed
+  // by scripts/install-deps.sh; the reference BLAS is ~20x slower) its own thread count is set here.
+  static const bool once = [] {
+    at::set_num_threads(1);
+    at::set_num_interop_threads(1);
+    if (auto* set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+    return true;
+  }();
+  (void)once;
+}
+
+// The Adam optimiser with LipsNet's K in its own parameter group (its own learning rate).
+std::unique_ptr<torch::optim::Adam> make_optimiser(ActorCritic& model, const PpoRun& run) {
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(model->other_parameters(), std::make_unique<torch::optim::AdamOptions>(run.ppo.lr));
+  const auto ks = model->k_parameters();
+  if (!ks.empty()) groups.emplace_back(ks, std::make_unique<torch::optim::AdamOptions>(run.lipsnet.lr_k));
+  return std::make_unique<torch::optim::Adam>(std::move(groups), torch::optim::AdamOptions(run.ppo.lr));
+}
+
+void set_learning_rates(torch::optim::Adam& opt, const PpoRun& run, double scale) {
+  auto& groups = opt.param_groups();
+  static_cast<torch::optim::AdamOptions&>(groups[0].options()).lr(run.ppo.lr * scale);
+  if (groups.size() > 1) static_cast<torch::optim::AdamOptions&>(groups[1].options()).lr(run.lipsnet.lr_k * scale);
+}
+
+// ---- checkpoint helpers ----
+torch::Tensor i64(int64_t v) { return torch::tensor({v}, torch::kInt64); }
+torch::Tensor f64s(const std::vector<double>& v) {
+  return torch::from_blob(const_cast<double*>(v.data()), {int64_t(v.size())}, torch::kFloat64).clone();
+}
+std::vector<double> read_f64s(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous().to(torch::kFloat64);
+  return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+}
+torch::Tensor bytes_tensor(const std::string& s) {
+  torch::Tensor t = torch::empty({int64_t(s.size())}, torch::kUInt8);
+  std::copy(s.begin(), s.end(), t.data_ptr<uint8_t>());
+  return t;
+}
+std::string read_bytes(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), size_t(c.numel()));
+}
+torch::Tensor rng_tensor(const Rng& rng) {
+  const Rng::State s = rng.state();
+  torch::Tensor t = torch::empty({6}, torch::kInt64);
+  auto* p = t.data_ptr<int64_t>();
+  for (int i = 0; i < 4; ++i) p[i] = int64_t(s.s[i]);
+  p[4] = s.has_spare;
+  std::memcpy(&p[5], &s.spare, sizeof(double));
+  return t;
+}
+void restore_rng(Rng& rng, const torch::Tensor& t) {
+  const auto* p = t.contiguous().data_ptr<int64_t>();
+  Rng::State s;
+  for (int i = 0; i < 4; ++i) s.s[i] = uint64_t(p[i]);
+  s.has_spare = p[4] != 0;
+  std::memcpy(&s.spare, &p[5], sizeof(double));
+  rng.set_state(s);
+}
+int64_t read_i64(torch::serialize::InputArchive& in, const std::string& key) {
+  torch::Tensor t;
+  in.read(key, t);
+  return t.item<int64_t>();
+}
+
+// Appends the actions sent to the training envs; a resumed run replays them.
+class ReplayLog {
+ public:
+  ReplayLog() = default;
+  ReplayLog(const std::string& path, int64_t keep_bytes) : path_(path) {
+    // Keep exactly what the checkpoint knew about; a killed run may have written more.
+    if (keep_bytes >= 0) {
+      if (::truncate(path.c_str(), keep_bytes) != 0)
+        throw FileError(path + ": " + "cannot truncate the replay log to " + std::to_string(keep_bytes) + " bytes");
+    }
+    file_ = std::fopen(path.c_str(), keep_bytes >= 0 ? "ab" : "wb");
+    if (!file_) throw FileError(path + ": " + "cannot open the replay log for writing");
+  }
+  ~ReplayLog() {
+    if (file_) std::fclose(file_);
+  }
+  ReplayLog(const ReplayLog&) = delete;
+  ReplayLog& operator=(ReplayLog&& o) noexcept {
+    std::swap(file_, o.file_);
+    std::swap(path_, o.path_);
+    return *this;
+  }
+  void append(const std::vector<double>& actions) {
+    if (!file_) return;
+    if (std::fwrite(actions.data(), sizeof(double), actions.size(), file_) != actions.size())
+      throw FileError(path_ + ": " + "write failed");
+  }
+  // Durable length, recorded in the checkpoint.
+  int64_t sync() {
+    if (!file_) return 0;
+    std::fflush(file_);
+    ::fsync(fileno(file_));
+    return int64_t(std::ftell(file_));
+  }
+
+ private:
+  std::string path_;
+  FILE* file_ = nullptr;
+};
+
+std::vector<double> read_replay(const std::string& path, int64_t bytes) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw FileError(path + ": " + "replay log missing");
+  std::vector<double> v(size_t(bytes) / sizeof(double));
+  f.read(reinterpret_cast<char*>(v.data()), std::streamsize(v.size() * sizeof(double)));
+  if (int64_t(f.gcount()) != bytes) throw FileError(path + ": " + "replay log shorter than the checkpoint says");
+  return v;
+}
+
+class ModelPolicy : public PolicyView {
+ public:
+  explicit ModelPolicy(ActorCritic m) : model_(std::move(m)) {}
+  void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
+    c10::InferenceMode guard;
+    const int64_t sd = int64_t(states.size()) / n;
+    const torch::Tensor mu = model_->mean(to_tensor(states, n, sd)).to(torch::kFloat64).contiguous();
+    actions.assign(mu.data_ptr<double>(), mu.data_ptr<double>() + mu.numel());
+  }
+  ActorCritic& model() { return model_; }
+
+ private:
+  ActorCritic model_;
+};
+
+}  // namespace
+
+TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
+                       const std::function<void(int64_t, int64_t, double)>& progress) {
+  const auto t_start = Clock::now();
+  set_torch_threads();
+  torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
+
+  const int N = envs.size();
+  const int S = envs.observation_space().size();
+  const int A = envs.action_space().size();
+  const PpoConfig& P = run.ppo;
+  if (P.steps_per_collect % N != 0)
+    throw InputError("ppo: steps_per_collect " + std::to_string(P.steps_per_collect) + " is not a multiple of " +
+                     std::to_string(N) + " envs");
+  const int T = P.steps_per_collect / N;
+  const int B = T * N;
+  const StateLayout layout = layout_of(run, S, A);
+  const std::vector<double>& low = envs.action_space().low;
+  const std::vector<double>& high = envs.action_space().high;
+
+  auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout, A);
+  auto optimiser = make_optimiser(model, run);
+  ModelPolicy policy(model);
+  Rng rng(run.seed, 0x9907);  // sampling, minibatch order, regulariser noise
+  RunningMeanStd ret_rms;
+
+  const bool sapps = run.regulariser.kind == "sapps", caps = run.regulariser.kind == "caps";
+  const bool lipsnet = run.regulariser.kind == "lipsnet_g" || run.regulariser.kind == "lipsnet_l";
+  const int64_t collects_total = (run.total_steps + B - 1) / B;
+
+  // ---- state of the run (all of it goes into a checkpoint) ----
+  std::vector<double> obs;
+  std::vector<Info> infos;
+  int64_t steps = 0, updates = 0;
+  int epoch = 0;
+  std::vector<double> episode_return(N, 0.0);
+  std::vector<double> finished_returns;  // this epoch's completed training episodes
+  TrainSummary summary;
+
+  const std::string ckpt_path = run.out_dir.empty() ? "" : run.out_dir + "/checkpoint.pt";
+  const std::string replay_path = run.out_dir.empty() ? "" : run.out_dir + "/replay.bin";
+  ReplayLog replay;
+
+  envs.reset(run.seed, obs, infos);
+  if (run.resume && !ckpt_path.empty() && std::filesystem::exists(ckpt_path)) {
+    torch::serialize::InputArchive in;
+    in.load_from(ckpt_path);
+    torch::serialize::InputArchive m, o;
+    in.read("model", m);
+    model->load(m);
+    in.read("optimiser", o);
+    optimiser->load(o);
+    steps = read_i64(in, "steps");
+    updates = read_i64(in, "updates");
+    epoch = int(read_i64(in, "epoch"));
+    const int64_t replay_bytes = read_i64(in, "replay_bytes");
+    torch::Tensor t;
+    in.read("ret_rms", t);
+    const auto r = read_f64s(t);
+    ret_rms.mean = r[0], ret_rms.var = r[1], ret_rms.count = r[2];
+    in.read("rng", t);
+    restore_rng(rng, t);
+    in.read("episode_return", t);
+    episode_return = read_f64s(t);
+    in.read("obs", t);
+    const std::vector<double> saved_obs = read_f64s(t);
+    // Rebuild the envs' states by replaying every action they received.
+    const std::vector<double> actions = read_replay(replay_path, replay_bytes);
+    VectorStep vs;
+    std::vector<double> row(size_t(N) * A);
+    for (size_t k = 0; k + row.size() <= actions.size(); k += row.size()) {
+      std::copy(actions.begin() + k, actions.begin() + k + row.size(), row.begin());
+      envs.step(row, vs);
+    }
+    if (!actions.empty()) obs = vs.obs;
+    if (obs != saved_obs)
+      throw FileError(ckpt_path + ": " + "replaying the logged actions did not reproduce the saved observations "
+                                 "(different build, config or env version?)");
+    replay = ReplayLog(replay_path, replay_bytes);
+    summary.resumed_from_epoch = epoch;
+  } else if (!replay_path.empty()) {
+    replay = ReplayLog(replay_path, -1);
+  }
+
+  auto save_checkpoint = [&]() {
+    if (ckpt_path.empty()) return;
+    torch::serialize::OutputArchive out, m, o;
+    model->save(m);
+    optimiser->save(o);
+    out.write("model", m);
+    out.write("optimiser", o);
+    out.write("steps", i64(steps));
+    out.write("updates", i64(updates));
+    out.write("epoch", i64(epoch));
+    out.write("replay_bytes", i64(replay.sync()));
+    out.write("ret_rms", f64s({ret_rms.mean, ret_rms.var, ret_rms.count}));
+    out.write("rng", rng_tensor(rng));
+    out.write("episode_return", f64s(episode_return));
+    out.write("obs", f64s(obs));
+    out.write("config", bytes_tensor(run.config_toml));
+    out.write("layout", torch::tensor({int64_t(S), int64_t(A)}, torch::kInt64));
+    std::ostringstream os;
+    out.save_to(os);
+    write_file_atomically(ckpt_path, os.str());
+  };
+
+  nlohmann::json losses;  // this epoch's mean losses
+  double loss_sums[5] = {0, 0, 0, 0, 0};
+  int64_t loss_count = 0;
+  const auto run_start = Clock::now();
+  const int64_t steps_at_start = steps;
+
+  auto end_epoch = [&](bool evaluate_now) {
+    nlohmann::json rec;
+    rec["epoch"] = epoch;
+    rec["steps"] = steps;
+    rec["train_return"] = finished_returns.empty()
+                              ? nlohmann::json(nullptr)
+                              : nlohmann::json(std::accumulate(finished_returns.begin(), finished_returns.end(), 0.0) /
+                                               double(finished_returns.size()));
+    finished_returns.clear();
+    if (loss_count > 0) {
+      rec["loss_clip"] = loss_sums[0] / double(loss_count);
+      rec["loss_vf"] = loss_sums[1] / double(loss_count);
+      rec["entropy"] = loss_sums[2] / double(loss_count);
+      rec["loss_reg"] = loss_sums[3] / double(loss_count);
+      if (lipsnet) rec["lipsnet_k"] = loss_sums[4] / double(loss_count);
+    }
+    std::fill(std::begin(loss_sums), std::end(loss_sums), 0.0);
+    loss_count = 0;
+    if (evaluate_now && evaluate) {
+      summary.last_eval = evaluate(policy);
+      rec["test_coupling_mean"] = summary.last_eval.coupling_mean;
+      rec["test_return"] = summary.last_eval.return_mean;
+      rec["test_action_fluctuation"] = summary.last_eval.action_fluctuation;
+      rec["test_sm"] = summary.last_eval.smoothness_sm;
+    }
+    const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
+    rec["wall_s"] = wall;
+    rec["steps_per_s"] = wall > 0 ? double(steps - steps_at_start) / wall : 0.0;
+    if (on_epoch) on_epoch(rec);
+  };
+
+  if (summary.resumed_from_epoch < 0) end_epoch(true);  // epoch 0: the untrained policy
+
+  // Rollout storage, time-major: index t * N + env.
+  std::vector<float> s_buf(size_t(B) * S), s2_buf(size_t(B) * S), a_buf(size_t(B) * A), r_buf(B);
+  std::vector<uint8_t> term_buf(B), trunc_buf(B);
+  std::vector<double> env_actions(size_t(N) * A);
+  VectorStep vs;
+
+  for (int64_t collect = steps / B; collect < collects_total; ++collect) {
+    // ---- collect T steps from each of the N envs ----
+    for (int t = 0; t < T; ++t) {
+      torch::Tensor mu_t;
+      {
+        c10::InferenceMode guard;
+        mu_t = model->mean(to_tensor(obs, N, S)).contiguous();
+      }
+      const float* mu = mu_t.data_ptr<float>();
+      const std::vector<double> sigma = read_f64s(model->std().detach());
+      for (int i = 0; i < N; ++i)
+        for (int j = 0; j < A; ++j) {
+          const double a = double(mu[i * A + j]) + sigma[j] * rng.normal();
+          a_buf[size_t(t * N + i) * A + j] = float(a);
+          // The env receives the clipped sample; the buffer keeps the raw one (the reference).
+          env_actions[size_t(i) * A + j] =
+              P.action_bound_method == "clip" ? std::clamp(double(float(a)), low[j], high[j]) : double(float(a));
+        }
+      for (int k = 0; k < N * S; ++k) s_buf[size_t(t) * N * S + k] = float(obs[k]);
+      envs.step(env_actions, vs);
+      replay.append(env_actions);
+      for (int i = 0; i < N; ++i) {
+        const size_t idx = size_t(t * N + i);
+        const bool ended = vs.terminated[i] || vs.truncated[i];
+        const double* next = ended ? vs.final_obs[i].data() : vs.obs.data() + size_t(i) * S;
+        for (int k = 0; k < S; ++k) s2_buf[idx * S + k] = float(next[k]);
+        r_buf[idx] = float(vs.rewards[i]);
+        term_buf[idx] = vs.terminated[i];
+        trunc_buf[idx] = vs.truncated[i];
+        episode_return[i] += vs.rewards[i];
+        if (ended) {
+          finished_returns.push_back(episode_return[i]);
+          episode_return[i] = 0;
+        }
+      }
+      obs = vs.obs;
+    }
+    steps += B;
+
+    const torch::Tensor states = to_tensor(s_buf, B, S), next_states = to_tensor(s2_buf, B, S);
+    const torch::Tensor actions = to_tensor(a_buf, B, A);
+
+    // ---- returns and advantages (GAE per env, with return normalisation) ----
+    torch::Tensor v_old, returns_t, adv_t;
+    auto compute_returns = [&]() {
+      std::vector<float> v(B), v2(B);
+      {
+        torch::NoGradGuard ng;
+        for (int c0 = 0; c0 < B; c0 += 256) {  // chunks of 256, as the reference
+          const int n = std::min(256, B - c0);
+          const torch::Tensor a = model->value(states.narrow(0, c0, n)).contiguous();
+          const torch::Tensor b = model->value(next_states.narrow(0, c0, n)).contiguous();
+          std::copy(a.data_ptr<float>(), a.data_ptr<float>() + n, v.begin() + c0);
+          std::copy(b.data_ptr<float>(), b.data_ptr<float>() + n, v2.begin() + c0);
+        }
+      }
+      v_old = torch::from_blob(v.data(), {B}, torch::kFloat32).clone();
+      const double scale = P.rew_norm ? std::sqrt(ret_rms.var + 1e-8) : 1.0;
+      // Per env: its T transitions, gathered from the time-major buffers.
+      std::vector<float> ret(B), adv(B);
+      std::vector<float> rr(T), vv(T), vn(T), aa(T), re(T);
+      std::vector<uint8_t> te(T), tr(T);
+      for (int i = 0; i < N; ++i) {
+        for (int t = 0; t < T; ++t) {
+          const int idx = t * N + i;
+          rr[t] = r_buf[idx], vv[t] = float(v[idx] * scale), vn[t] = float(v2[idx] * scale);
+          te[t] = term_buf[idx], tr[t] = trunc_buf[idx];
+        }
+        compute_gae(rr.data(), vv.data(), vn.data(), te.data(), tr.data(), T, P.gamma, P.gae_lambda, aa.data(),
+                    re.data());
+        for (int t = 0; t < T; ++t) adv[t * N + i] = aa[t], ret[t * N + i] = re[t];
+      }
+      std::vector<double> unnormalised(ret.begin(), ret.end());
+      std::vector<float> target(B);
+      for (int k = 0; k < B; ++k) target[k] = float(double(ret[k]) / scale);
+      if (P.rew_norm) ret_rms.update(unnormalised.data(), unnormalised.size());
+      returns_t = torch::from_blob(target.data(), {B}, torch::kFloat32).clone();
+      adv_t = torch::from_blob(adv.data(), {B}, torch::kFloat32).clone();
+    };
+    compute_returns();
+    torch::Tensor logp_old;
+    {
+      torch::NoGradGuard ng;
+      logp_old = log_prob(actions, model->mean(states), model->log_std);
+    }
+
+    // ---- learn: repeat_per_collect passes over shuffled minibatches ----
+    std::vector<int64_t> perm(B);
+    for (int rep = 0; rep < P.repeat_per_collect; ++rep) {
+      if (P.recompute_adv && rep > 0) compute_returns();
+      std::iota(perm.begin(), perm.end(), int64_t(0));
+      for (int k = B - 1; k > 0; --k) std::swap(perm[k], perm[int(rng.next_u64() % uint64_t(k + 1))]);
+      // Minibatches of batch_size; the remainder joins the last one (Tianshou's merge_last).
+      for (int start = 0; start < B;) {
+        const int len = (start + 2 * P.batch_size > B) ? B - start : P.batch_size;
+        const torch::Tensor idx = torch::from_blob(perm.data() + start, {len}, torch::kInt64).clone();
+        start += len;
+        const torch::Tensor s = states.index_select(0, idx);
+        const torch::Tensor mu = model->mean(s);
+        torch::Tensor k_now;
+        if (lipsnet) k_now = model->actor->last_k;
+        const torch::Tensor ratio = torch::exp(log_prob(actions.index_select(0, idx), mu, model->log_std) -
+                                               logp_old.index_select(0, idx));
+        torch::Tensor adv = adv_t.index_select(0, idx);
+        if (P.norm_adv) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+        const torch::Tensor clip_loss =
+            -torch::min(ratio * adv, torch::clamp(ratio, 1 - P.clip, 1 + P.clip) * adv).mean();
+        const torch::Tensor value = model->value(s);
+        const torch::Tensor ret = returns_t.index_select(0, idx);
+        torch::Tensor vf_loss;
+        if (P.value_clip) {
+          const torch::Tensor vo = v_old.index_select(0, idx);
+          const torch::Tensor v_clipped = vo + torch::clamp(value - vo, -P.clip, P.clip);
+          vf_loss = torch::max((ret - value).pow(2), (ret - v_clipped).pow(2)).mean();
+        } else {
+          vf_loss = (ret - value).pow(2).mean();
+        }
+        const torch::Tensor entropy = (0.5 + 0.5 * kLog2Pi + model->log_std).sum();  // the same for every state
+        torch::Tensor loss = clip_loss + P.vf_coef * vf_loss - P.ent_coef * entropy;
+
+        torch::Tensor reg = torch::zeros({}, torch::kFloat32);
+        if (sapps || caps) {
+          const torch::Tensor s2 = next_states.index_select(0, idx);
+          const torch::Tensor mu_next = model->mean(s2);
+          if (sapps) {
+            const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
+            const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
+            std::vector<float> e1(len), e2(len);
+            for (int k = 0; k < len; ++k) {
+              const bool constant = run.sapps.epsilon == "constant";
+              e1[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
+              e2[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
+            }
+            reg = sapps_term(mu, mu_next, d, torch::from_blob(e1.data(), {len}).clone(),
+                             torch::from_blob(e2.data(), {len}).clone(), run.sapps.lambda, run.sapps.c_hm);
+          } else {
+            // s̄ ~ N(s, σ²) on the observation frames only (the reference AO) or on the whole state.
+            const int noisy = (run.caps.noise_on == "observations" && run.stack > 0) ? run.stack * run.frame_obs_dim : S;
+            std::vector<float> noise(size_t(len) * S, 0.0f);
+            for (int k = 0; k < len; ++k)
+              for (int j = 0; j < noisy; ++j) noise[size_t(k) * S + j] = float(run.caps.sigma * rng.normal());
+            const torch::Tensor s_bar = s + torch::from_blob(noise.data(), {len, S}).clone();
+            reg = caps_term(mu, mu_next, model->mean(s_bar), run.caps.lambda_t, run.caps.lambda_s);
+          }
+          loss = loss + reg;
+        }
+        if (lipsnet && run.lipsnet.apply_k_regulariser) {
+          reg = lipsnet_k_term(k_now, run.lipsnet.lambda);
+          loss = loss + reg;
+        }
+        optimiser->zero_grad();
+        loss.backward();
+        if (P.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), P.max_grad_norm);
+        optimiser->step();
+        loss_sums[0] += clip_loss.item<double>();
+        loss_sums[1] += vf_loss.item<double>();
+        loss_sums[2] += entropy.item<double>();
+        loss_sums[3] += reg.item<double>();
+        if (lipsnet) loss_sums[4] += k_now.mean().item<double>();
+        ++loss_count;
+      }
+    }
+    ++updates;
+    if (P.lr_decay) set_learning_rates(*optimiser, run, std::max(0.0, 1.0 - double(updates) / double(collects_total)));
+
+    // ---- epoch bookkeeping ----
+    const bool last = collect + 1 == collects_total;
+    if (steps >= int64_t(epoch + 1) * run.steps_per_epoch || last) {
+      ++epoch;
+      end_epoch(epoch % run.eval_every_epochs == 0 || last);
+      if (epoch % run.checkpoint_every_epochs == 0 || last) save_checkpoint();
+    }
+    if (progress) {
+      const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
+      progress(steps, int64_t(collects_total) * B, wall > 0 ? double(steps - steps_at_start) / wall : 0.0);
+    }
+  }
+  summary.steps = steps;
+  summary.epochs = epoch;
+  summary.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  summary.steps_per_s = summary.wall_s > 0 ? double(steps - steps_at_start) / summary.wall_s : 0.0;
+  return summary;
+}
+
+namespace {
+class LoadedPolicyImpl : public LoadedPolicy {
+ public:
+  LoadedPolicyImpl(ActorCritic m) : policy_(std::move(m)) {}
+  void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
+    policy_.mean_actions(states, n, actions);
+  }
+
+ private:
+  ModelPolicy policy_;
+};
+}  // namespace
+
+std::unique_ptr<LoadedPolicy> LoadedPolicy::load(const std::string& path, int state_dim, int action_dim,
+                                                 const PpoRun& run) {
+  set_torch_threads();
+  if (!std::filesystem::exists(path)) throw FileError(path + ": " + "checkpoint not found");
+  auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout_of(run, state_dim, action_dim), action_dim);
+  torch::serialize::InputArchive in, m;
+  try {
+    in.load_from(path);
+    in.read("model", m);
+    model->load(m);
+  } catch (const c10::Error& e) {
+    throw FileError(path + ": " + "not a sapps checkpoint or it does not match the config: " + std::string(e.what_without_backtrace()));
+  }
+  model->eval();
+  return std::make_unique<LoadedPolicyImpl>(model);
+}
+
+std::string LoadedPolicy::stored_config(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw FileError(path + ": " + "checkpoint not found");
+  torch::serialize::InputArchive in;
+  torch::Tensor t;
+  try {
+    in.load_from(path);
+    in.read("config", t);
+  } catch (const c10::Error& e) {
+    throw FileError(path + ": " + "not a sapps checkpoint: " + std::string(e.what_without_backtrace()));
+  }
+  return read_bytes(t);
+}
+
+double time_actor_inference_us(const PpoRun& run, int state_dim, int action_dim, int batch, int calls) {
+  set_torch_threads();
+  torch::manual_seed(run.seed);
+  auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout_of(run, state_dim, action_dim), action_dim);
+  const torch::Tensor x = torch::rand({batch, state_dim});
+  std::vector<double> us;
+  for (int i = 0; i < calls + 10; ++i) {
+    const auto t0 = Clock::now();
+    {
+      c10::InferenceMode guard;
+      const torch::Tensor mu = model->mean(x);
+      (void)mu.data_ptr<float>();
+    }
+    if (i >= 10) us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+  }
+  std::nth_element(us.begin(), us.begin() + us.size() / 2, us.end());
+  return us[us.size() / 2];
+}
+
+}  // namespace sapps
