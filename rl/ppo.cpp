@@ -253,15 +253,17 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     updates = read_i64(in, "updates");
     epoch = int(read_i64(in, "epoch"));
     const int64_t replay_bytes = read_i64(in, "replay_bytes");
-    torch::Tensor t;
-    in.read("ret_rms", t);
-    const auto r = read_f64s(t);
+    // A fresh tensor per key: InputArchive::read copies into a defined tensor (and its dtype).
+    auto read = [&](const char* key) {
+      torch::Tensor t;
+      in.read(key, t);
+      return t;
+    };
+    const auto r = read_f64s(read("ret_rms"));
     ret_rms.mean = r[0], ret_rms.var = r[1], ret_rms.count = r[2];
-    in.read("rng", t);
-    restore_rng(rng, t);
-    in.read("episode_return", t);
-    episode_return = read_f64s(t);
-    in.read("obs", t);
+    restore_rng(rng, read("rng"));
+    episode_return = read_f64s(read("episode_return"));
+    const torch::Tensor t = read("obs");
     const std::vector<double> saved_obs = read_f64s(t);
     // Rebuild the envs' states by replaying every action they received.
     const std::vector<double> actions = read_replay(replay_path, replay_bytes);

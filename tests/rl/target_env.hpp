@@ -1,0 +1,48 @@
+#pragma once
+// A 1-D target-reaching task for the PPO tests: the agent sees (target − x) and moves x by 0.2·a,
+// a ∈ [−1, 1]; reward −|target − x| per step; 20-step episodes (truncated). From x = 0 with the
+// target uniform in [−1, 1], an optimal policy scores about −2.3, a zero action −10, a random one ~−10.
+#include <algorithm>
+#include <cmath>
+
+#include "core/rng.hpp"
+#include "envs/env.hpp"
+
+namespace sapps::test {
+
+class TargetEnv : public Env {
+ public:
+  explicit TargetEnv(int index) : index_(index) {
+    obs_ = Box::uniform({1}, -3, 3);
+    act_ = Box::uniform({1}, -1, 1);
+  }
+  const Box& observation_space() const override { return obs_; }
+  const Box& action_space() const override { return act_; }
+  void reset(std::optional<uint64_t> seed, std::vector<double>& obs, Info& info) override {
+    if (seed) rng_ = Rng(*seed, uint64_t(index_));
+    target_ = rng_.uniform(-1, 1);
+    x_ = 0;
+    t_ = 0;
+    obs = {target_ - x_};
+    info.clear();
+  }
+  void step(const std::vector<double>& action, Transition& out) override {
+    check_action(action, 1);
+    x_ += 0.2 * std::clamp(action[0], -1.0, 1.0);
+    ++t_;
+    out.obs = {target_ - x_};
+    out.reward = -std::fabs(target_ - x_);
+    out.terminated = false;
+    out.truncated = t_ >= 20;
+    out.info.clear();
+  }
+
+ private:
+  int index_;
+  Box obs_, act_;
+  Rng rng_;
+  double target_ = 0, x_ = 0;
+  int t_ = 0;
+};
+
+}  // namespace sapps::test
