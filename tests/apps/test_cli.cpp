@@ -8,29 +8,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/cli_run.hpp"
+
 namespace {
 
-struct CliRun {
-  int code;
-  std::string out;  // stdout and stderr
-  nlohmann::json last;
-};
-
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(SAPPS_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  CliRun r;
-  char buf[4096];
-  while (fgets(buf, sizeof buf, p)) r.out += buf;
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::string line;
-  size_t end = r.out.find_last_not_of('\n');
-  size_t start = r.out.rfind('\n', end);
-  line = r.out.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1) + 1);
-  r.last = nlohmann::json::parse(line, nullptr, false);
-  return r;
-}
+using sapps::test::CliRun;
+CliRun run(const std::string& args) { return sapps::test::run_cli(args); }
 
 const std::string kData = std::string(SAPPS_TEST_DATA) + "/ao-reference/";
 

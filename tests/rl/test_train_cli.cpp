@@ -1,0 +1,134 @@
+// `sapps train` / `sapps eval` through the binary: bad configs exit 2, the same seed gives the same
+// logs, and a run killed with SIGKILL then resumed ends with the same result as an uninterrupted one.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "tests/support/cli_run.hpp"
+
+namespace {
+
+using sapps::test::run_cli;
+namespace fs = std::filesystem;
+
+// A tiny AO run of the thesis env (4 envs, H = 16): seconds, not hours.
+const std::string kTiny =
+    " --config ao/v50/sapps --set train.envs=4 --set ppo.steps_per_collect=40 --set train.steps_per_epoch=80"
+    " --set ppo.batch_size=20 --set ppo.repeat_per_collect=2 --set network.hidden=16 --set eval.episodes=2"
+    " --set train.checkpoint_every_epochs=1 --set ppo.lr=1e-3";
+
+std::string fresh_dir(const std::string& name) {
+  const std::string d = testing::TempDir() + "/sapps_train_cli_" + name;
+  fs::remove_all(d);
+  return d;
+}
+
+// metrics.jsonl without the timing fields.
+std::vector<nlohmann::json> records(const std::string& dir) {
+  std::ifstream in(dir + "/metrics.jsonl");
+  std::vector<nlohmann::json> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    auto j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_discarded()) continue;  // a line being written
+    j.erase("wall_s");
+    j.erase("steps_per_s");
+    out.push_back(j);
+  }
+  return out;
+}
+
+nlohmann::json without_timing(nlohmann::json j) {
+  for (const char* k : {"wall_s", "steps_per_s", "resumed_from_epoch"}) j.erase(k);
+  return j;
+}
+
+TEST(TrainCli, BadConfigExitsTwoNamingTheKey) {
+  const auto r = run_cli("train --config ao/v50/sapps --set ppo.lr=7 --out " + fresh_dir("bad"));
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_EQ(r.last.value("key", ""), "ppo.lr") << r.out;
+  const auto u = run_cli("train --config ao/v50/nope --out " + fresh_dir("bad2"));
+  EXPECT_EQ(u.code, 2) << u.out;
+  const auto s = run_cli("train --config ao/v50/sapps --set regulariser.kind=magic --out " + fresh_dir("bad3"));
+  EXPECT_EQ(s.code, 2) << s.out;
+  EXPECT_NE(s.out.find("sapps"), std::string::npos) << "the allowed values are listed";
+}
+
+TEST(TrainCli, SameSeedSameLogsAndEvalReadsTheCheckpoint) {
+  const std::string a = fresh_dir("a"), b = fresh_dir("b");
+  const auto ra = run_cli("train" + kTiny + " --set train.total_steps=240 --seed 3 --out " + a);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  const auto rb = run_cli("train" + kTiny + " --set train.total_steps=240 --seed 3 --out " + b);
+  ASSERT_EQ(rb.code, 0) << rb.out;
+  EXPECT_EQ(records(a), records(b));
+  EXPECT_EQ(records(a).size(), 4u);  // epochs 0..3
+  EXPECT_EQ(without_timing(ra.last), without_timing(rb.last));
+  for (const char* k : {"test_coupling_mean", "test_action_fluctuation", "test_return", "steps", "wall_s", "steps_per_s"})
+    EXPECT_TRUE(ra.last.contains(k)) << k;
+  // A second run into the same folder without --resume is refused rather than mixed in.
+  EXPECT_EQ(run_cli("train" + kTiny + " --set train.total_steps=240 --seed 3 --out " + a).code, 2);
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 3");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["coupling_mean"].get<double>(), ra.last["test_coupling_mean"].get<double>());
+  EXPECT_TRUE(ev.last["flat_coupling_mean"].is_number());
+  EXPECT_EQ(run_cli("eval --checkpoint " + a + "/metrics.csv").code, 2);
+}
+
+TEST(TrainCli, KilledThenResumedEndsAsUninterrupted) {
+  const std::string whole = fresh_dir("whole"), killed = fresh_dir("killed");
+  const std::string args = kTiny + " --set train.total_steps=800 --seed 4";
+  const auto ref = run_cli("train" + args + " --out " + whole);
+  ASSERT_EQ(ref.code, 0) << ref.out;
+
+  fs::create_directories(killed);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string log = killed + "/stdout.txt";
+    freopen(log.c_str(), "w", stdout);
+    freopen(log.c_str(), "a", stderr);
+    const std::string out = killed;
+    std::vector<std::string> argv_s = {SAPPS_BINARY, "train"};
+    std::istringstream in(args + " --out " + out);
+    for (std::string w; in >> w;) argv_s.push_back(w);
+    std::vector<char*> argv;
+    for (auto& s : argv_s) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    execv(SAPPS_BINARY, argv.data());
+    _exit(127);
+  }
+  // Kill -9 once the second checkpoint is on disk (after epoch 2 of 10).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  bool killed_mid_run = false;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (records(killed).size() >= 3) {
+      kill(pid, SIGKILL);
+      killed_mid_run = true;
+      break;
+    }
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(killed_mid_run) << "the run ended before it could be killed";
+  ASSERT_LT(records(killed).size(), 11u);
+  const auto resumed = run_cli("train" + args + " --out " + killed + " --resume");
+  ASSERT_EQ(resumed.code, 0) << resumed.out;
+  EXPECT_GE(resumed.last["resumed_from_epoch"].get<int>(), 1);
+  EXPECT_EQ(without_timing(resumed.last), without_timing(ref.last));
+  EXPECT_EQ(records(killed), records(whole));
+  // Resuming with another configuration is refused.
+  const auto other = run_cli("train" + args + " --set ppo.lr=2e-3 --out " + killed + " --resume");
+  EXPECT_EQ(other.code, 2) << other.out;
+}
+
+}  // namespace
