@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   cli::add_render_command(app);
   cli::add_demo_command(app);
   cli::add_train_commands(app);
+  cli::add_report_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

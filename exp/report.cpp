@@ -1,0 +1,354 @@
+#include "exp/report.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "core/error.hpp"
+#include "exp/train_config_io.hpp"
+
+namespace sapps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The order of the thesis's table; kinds not listed here follow, by name.
+const std::vector<std::string> kMethodOrder = {"none", "caps", "sapps", "lipsnet_g", "lipsnet_l"};
+
+struct Run {
+  std::string path;
+  TrainConfig config;
+  ReportMetrics metrics;
+  int64_t steps = 0;
+  double wall_s = 0;
+  uint64_t seed = 0;
+};
+
+using ExperimentKey = std::tuple<std::string, double, double>;  // mode, velocity, r0
+
+ExperimentKey experiment_of(const TrainConfig& c) {
+  return {c.ao.atmosphere.mode, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
+}
+
+std::string experiment_label(const ExperimentKey& k) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s v=%g m/s r0=%g m", std::get<0>(k).c_str(), std::get<1>(k), std::get<2>(k));
+  return buf;
+}
+
+size_t method_rank(const std::string& kind) {
+  return size_t(std::find(kMethodOrder.begin(), kMethodOrder.end(), kind) - kMethodOrder.begin());
+}
+
+std::string reference_label(const std::string& controller) {
+  if (controller == "flat") return "flat mirror";
+  if (controller == "shack-hartmann") return "Shack–Hartmann";
+  return controller;
+}
+
+// A run folder is one with config.toml (run_training writes it first); anything else is searched.
+// Symbolic links below the given folders are not followed, so that a link cycle cannot recurse.
+void find_run_folders(const fs::path& dir, std::vector<fs::path>& out) {
+  if (fs::is_regular_file(dir / "config.toml")) {
+    out.push_back(dir);
+    return;
+  }
+  std::error_code ec;
+  std::vector<fs::path> subdirs;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (!it->is_symlink() && it->is_directory()) subdirs.push_back(it->path());
+  if (ec) throw FileError(dir.string() + ": cannot list: " + ec.message());
+  std::sort(subdirs.begin(), subdirs.end());
+  for (const auto& d : subdirs) find_run_folders(d, out);
+}
+
+// A number of result.json: null (a metric the env does not have) reads as NaN.
+double number_field(const nlohmann::json& j, const std::string& key, const std::string& file) {
+  if (!j.contains(key)) throw FileError(file + ": missing key '" + key + "'");
+  const auto& v = j[key];
+  if (v.is_null()) return kNaN;
+  if (!v.is_number()) throw FileError(file + ": key '" + key + "' is not a number");
+  return v.get<double>();
+}
+
+uint64_t unsigned_field(const nlohmann::json& j, const std::string& key, const std::string& file) {
+  if (!j.contains(key)) throw FileError(file + ": missing key '" + key + "'");
+  const auto& v = j[key];
+  if (!v.is_number_unsigned()) throw FileError(file + ": key '" + key + "' is not a non-negative integer");
+  return v.get<uint64_t>();
+}
+
+void read_result(const std::string& file, Run& run) {
+  std::ifstream in(file);
+  if (!in) throw FileError(file + ": cannot open");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded()) throw FileError(file + ": malformed JSON");
+  if (!j.is_object()) throw FileError(file + ": not a JSON object");
+  run.metrics.coupling = number_field(j, "test_coupling_mean", file);
+  run.metrics.action_fluctuation = number_field(j, "test_action_fluctuation", file);
+  run.metrics.return_mean = number_field(j, "test_return", file);
+  run.metrics.sm = number_field(j, "test_sm", file);
+  run.steps = int64_t(unsigned_field(j, "steps", file));
+  run.wall_s = number_field(j, "wall_s", file);
+  run.seed = unsigned_field(j, "seed", file);
+}
+
+ReportRow row_for(const ExperimentKey& k) {
+  ReportRow r;
+  r.experiment = experiment_label(k);
+  r.mode = std::get<0>(k);
+  r.velocity = std::get<1>(k);
+  r.r0 = std::get<2>(k);
+  return r;
+}
+
+// Aggregates the four metrics of `m` into the row.
+void aggregate(const std::vector<ReportMetrics>& m, ReportRow& r) {
+  std::vector<double> coupling, fluctuation, ret, sm;
+  for (const auto& x : m) {
+    coupling.push_back(x.coupling);
+    fluctuation.push_back(x.action_fluctuation);
+    ret.push_back(x.return_mean);
+    sm.push_back(x.sm);
+  }
+  r.coupling = mean_std(coupling);
+  r.action_fluctuation = mean_std(fluctuation);
+  r.return_mean = mean_std(ret);
+  r.sm = mean_std(sm);
+}
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// "45.12 ± 0.34"; a single seed's std as "–", a missing mean as "n/a".
+std::string pm(const MeanStd& s, double scale, int decimals) {
+  if (!std::isfinite(s.mean)) return "n/a";
+  char buf[96];
+  if (std::isfinite(s.std))
+    std::snprintf(buf, sizeof buf, "%.*f ± %.*f", decimals, scale * s.mean, decimals, scale * s.std);
+  else
+    std::snprintf(buf, sizeof buf, "%.*f ± –", decimals, scale * s.mean);
+  return buf;
+}
+
+std::string csv_number(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[40];
+  const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;  // shortest text that reads back exactly
+  return std::string(buf, end);
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+std::string seeds_text(const std::vector<uint64_t>& seeds) {
+  std::string s;
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    if (i) s += ' ';
+    s += std::to_string(seeds[i]);
+  }
+  return s;
+}
+
+}  // namespace
+
+MeanStd mean_std(const std::vector<double>& v) {
+  MeanStd s;
+  if (v.empty()) return s;
+  double sum = 0;
+  for (double x : v) sum += x;
+  s.mean = sum / double(v.size());
+  if (v.size() > 1) {
+    double ss = 0;
+    for (double x : v) ss += (x - s.mean) * (x - s.mean);
+    s.std = std::sqrt(ss / double(v.size() - 1));
+  }
+  return s;
+}
+
+std::string method_label(const std::string& kind) {
+  if (kind == "none") return "PPO";
+  if (kind == "sapps") return "PPO+SAPPS";
+  if (kind == "caps") return "PPO+CAPS";
+  if (kind == "lipsnet_g") return "LipsNet-G";
+  if (kind == "lipsnet_l") return "LipsNet-L";
+  return kind;
+}
+
+ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptions& options,
+                         const std::string& config_dir) {
+  if (dirs.empty()) throw FileError("report: no folders given");
+  if (!options.references.empty() && !options.evaluate)
+    throw InputError("report: references asked for without an evaluator");
+
+  // Run folders in path order, each once even when the given folders overlap.
+  std::vector<fs::path> folders;
+  for (const auto& d : dirs) {
+    if (!fs::is_directory(d)) throw FileError(d + ": no such folder");
+    find_run_folders(fs::path(d), folders);
+  }
+  std::set<fs::path> seen;
+  std::vector<fs::path> unique;
+  for (const auto& f : folders)
+    if (seen.insert(fs::weakly_canonical(f)).second) unique.push_back(f);
+  std::sort(unique.begin(), unique.end());
+
+  ReportTable t;
+  std::vector<Run> runs;
+  for (const auto& f : unique) {
+    const fs::path result = f / "result.json";
+    if (!fs::exists(result)) {
+      t.skipped.push_back(f.string());
+      continue;
+    }
+    Run run;
+    run.path = f.string();
+    run.config = load_train_config((f / "config.toml").string(), {}, config_dir);
+    read_result(result.string(), run);
+    runs.push_back(std::move(run));
+  }
+  if (runs.empty()) {
+    std::string where;
+    for (const auto& d : dirs) where += (where.empty() ? "" : ", ") + d;
+    throw FileError(where + ": no finished runs (a folder with config.toml and result.json); " +
+                    std::to_string(t.skipped.size()) + " unfinished");
+  }
+
+  // Experiment → method → runs; the map orders experiments by (mode, velocity, r0).
+  std::map<ExperimentKey, std::map<std::pair<size_t, std::string>, std::vector<const Run*>>> groups;
+  for (const auto& r : runs) {
+    const std::string& kind = r.config.regulariser.kind;
+    groups[experiment_of(r.config)][{method_rank(kind), kind}].push_back(&r);
+  }
+
+  for (const auto& [key, methods] : groups) {
+    std::set<uint64_t> experiment_seeds;
+    const Run* first = nullptr;  // the experiment's first run in path order: its config drives the references
+    for (const auto& [method, members] : methods) {
+      ReportRow row = row_for(key);
+      row.kind = method.second;
+      row.method = method_label(row.kind);
+      row.n = int(members.size());
+      std::vector<ReportMetrics> m;
+      std::vector<double> wall;
+      row.steps = members.front()->steps;
+      for (const Run* r : members) {
+        m.push_back(r->metrics);
+        wall.push_back(r->wall_s);
+        row.seeds.push_back(r->seed);
+        row.steps = std::min(row.steps, r->steps);
+        experiment_seeds.insert(r->seed);
+        if (!first || r->path < first->path) first = r;
+      }
+      aggregate(m, row);
+      row.wall_s = mean_std(wall).mean;
+      t.groups.push_back(std::move(row));
+    }
+    // The same test screens for every method of a seed: each distinct seed once.
+    for (const auto& controller : options.references) {
+      ReportRow row = row_for(key);
+      row.kind = controller;
+      row.method = reference_label(controller);
+      row.reference = true;
+      row.episodes = options.episodes > 0 ? options.episodes : first->config.eval.episodes;
+      std::vector<ReportMetrics> m;
+      for (uint64_t seed : experiment_seeds) {
+        m.push_back(options.evaluate(first->config, seed, controller, options.episodes));
+        row.seeds.push_back(seed);
+      }
+      row.n = int(m.size());
+      aggregate(m, row);
+      t.references.push_back(std::move(row));
+    }
+  }
+  return t;
+}
+
+std::string report_markdown(const ReportTable& t) {
+  std::ostringstream s;
+  s << "| experiment | method | seeds | coupling % | action fluctuation | return | Sm | steps |\n"
+    << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+  auto line = [&](const ReportRow& r) {
+    s << "| " << r.experiment << " | " << r.method << " | " << r.n << " | " << pm(r.coupling, 100, 2) << " | "
+      << pm(r.action_fluctuation, 1, 4) << " | " << pm(r.return_mean, 1, 3) << " | " << pm(r.sm, 1, 4) << " | "
+      << (r.steps >= 0 ? std::to_string(r.steps) : "–") << " |\n";
+  };
+  // Each experiment's methods, then its references (both lists are in experiment order).
+  size_t ref = 0;
+  for (size_t i = 0; i < t.groups.size(); ++i) {
+    line(t.groups[i]);
+    const bool last_of_experiment = i + 1 == t.groups.size() || t.groups[i + 1].experiment != t.groups[i].experiment;
+    if (last_of_experiment)
+      for (; ref < t.references.size() && t.references[ref].experiment == t.groups[i].experiment; ++ref)
+        line(t.references[ref]);
+  }
+  for (; ref < t.references.size(); ++ref) line(t.references[ref]);
+  if (!t.skipped.empty()) s << "\nSkipped (no result.json): " << t.skipped.size() << " run folder(s)\n";
+  return s.str();
+}
+
+std::string report_csv(const ReportTable& t) {
+  std::ostringstream s;
+  s << "experiment,mode,velocity,r0,method,kind,reference,n,seeds,coupling_mean,coupling_std,"
+       "action_fluctuation_mean,action_fluctuation_std,return_mean,return_std,sm_mean,sm_std,steps,wall_s_mean\n";
+  auto line = [&](const ReportRow& r) {
+    s << csv_field(r.experiment) << ',' << csv_field(r.mode) << ',' << csv_number(r.velocity) << ','
+      << csv_number(r.r0) << ',' << csv_field(r.method) << ',' << csv_field(r.kind) << ','
+      << (r.reference ? "true" : "false") << ',' << r.n << ',' << seeds_text(r.seeds) << ','
+      << csv_number(r.coupling.mean) << ',' << csv_number(r.coupling.std) << ','
+      << csv_number(r.action_fluctuation.mean) << ',' << csv_number(r.action_fluctuation.std) << ','
+      << csv_number(r.return_mean.mean) << ',' << csv_number(r.return_mean.std) << ',' << csv_number(r.sm.mean)
+      << ',' << csv_number(r.sm.std) << ',' << (r.steps >= 0 ? std::to_string(r.steps) : "") << ','
+      << csv_number(r.wall_s) << '\n';
+  };
+  for (const auto& r : t.groups) line(r);
+  for (const auto& r : t.references) line(r);
+  return s.str();
+}
+
+nlohmann::json report_json(const ReportTable& t) {
+  auto row_json = [](const ReportRow& r) {
+    nlohmann::json j = {{"experiment", r.experiment},
+                        {"mode", r.mode},
+                        {"velocity", r.velocity},
+                        {"r0", r.r0},
+                        {"method", r.method},
+                        {r.reference ? "controller" : "kind", r.kind},
+                        {"n", r.n},
+                        {"seeds", r.seeds},
+                        {"coupling_mean", num(r.coupling.mean)},
+                        {"coupling_std", num(r.coupling.std)},
+                        {"action_fluctuation_mean", num(r.action_fluctuation.mean)},
+                        {"action_fluctuation_std", num(r.action_fluctuation.std)},
+                        {"return_mean", num(r.return_mean.mean)},
+                        {"return_std", num(r.return_mean.std)},
+                        {"sm_mean", num(r.sm.mean)},
+                        {"sm_std", num(r.sm.std)}};
+    if (r.reference) {
+      j["episodes"] = r.episodes;
+    } else {
+      j["steps"] = r.steps;
+      j["wall_s_mean"] = num(r.wall_s);
+    }
+    return j;
+  };
+  nlohmann::json groups = nlohmann::json::array(), references = nlohmann::json::array();
+  for (const auto& r : t.groups) groups.push_back(row_json(r));
+  for (const auto& r : t.references) references.push_back(row_json(r));
+  return {{"groups", groups}, {"references", references}, {"skipped", t.skipped}};
+}
+
+}  // namespace sapps
