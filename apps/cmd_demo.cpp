@@ -16,10 +16,15 @@ namespace sapps::cli {
 
 namespace {
 // The embedded default: TrainConfig's defaults are the thesis's 50 m/s experiment; SAPPS on, float32
-// simulation, and a run of a few minutes instead of 3.84 M steps.
+// simulation, and a run of a few minutes instead of 3.84 M steps. At the thesis's learning rate (1e-6)
+// nothing is learnt in a few minutes, so the demo uses the short-run settings of REPRODUCTION.md
+// (lr 1e-4, no entropy bonus, initial log σ −1.6).
 TrainConfig demo_config() {
   TrainConfig c;
   c.regulariser.kind = "sapps";
+  c.ppo.lr = 1e-4;
+  c.ppo.ent_coef = 0;
+  c.network.log_std_init = -1.6;
   c.ao.sim.precision = "float32";
   c.ao.atmosphere.velocity = 50;
   c.train.total_steps = 48000;  // 15 epochs of 3200 steps
@@ -50,7 +55,7 @@ void add_demo_command(CLI::App& app) {
     std::fflush(stdout);
     const nlohmann::json trained = run_training(c, seed, o->out, false, std::cerr, ::isatty(STDERR_FILENO));
     nlohmann::json result;
-    result["config"] = "embedded default (ao/v50/sapps, shortened)";
+    result["config"] = "embedded default (ao/v50/sapps with the short-run settings: lr 1e-4, ent_coef 0, log_std_init -1.6)";
     result["velocity"] = c.ao.atmosphere.velocity;
     result["ppo_sapps"] = {{"coupling_mean", trained["test_coupling_mean"]},
                            {"action_fluctuation", trained["test_action_fluctuation"]},
