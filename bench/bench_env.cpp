@@ -1,6 +1,7 @@
 // Speed of the WSL-AO env (acceptance figures of issue 2, recorded in BENCHMARKS.md).
 #include <benchmark/benchmark.h>
 
+#include "bench/clock_probe.hpp"
 #include "bench/malloc_tuning.hpp"
 #include <malloc.h>
 
@@ -104,22 +105,6 @@ void BM_ExtraEnvOfVectorEnv(benchmark::State& state) {
 }
 BENCHMARK(BM_ExtraEnvOfVectorEnv)->ArgName("with_reset")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->Iterations(50);
 
-// The core clock while benchmarking: a chain of dependent integer adds runs at one add per cycle,
-// so adds per second = cycles per second. This VM's clock moves between ~2.1 and ~3.3 GHz with
-// its neighbours' load; read the step figures next to this one (and compare runs by cycles).
-void BM_ClockProbe(benchmark::State& state) {
-  constexpr int64_t kAdds = 1 << 22;
-  for (auto _ : state) {
-    int64_t x = 0;
-    for (int64_t i = 0; i < kAdds; ++i) {
-      x += i;
-      asm volatile("" : "+r"(x));  // keeps the chain: one dependent add per iteration
-    }
-    benchmark::DoNotOptimize(x);
-  }
-  state.counters["GHz"] = benchmark::Counter(double(kAdds) * double(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
-}
-BENCHMARK(BM_ClockProbe)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sapps

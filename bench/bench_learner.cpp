@@ -28,6 +28,7 @@
 //   per gradient step = one repeat / 3.
 #include <benchmark/benchmark.h>
 
+#include "bench/clock_probe.hpp"
 #include "bench/malloc_tuning.hpp"
 
 #include <ATen/ATen.h>
@@ -299,20 +300,6 @@ void BM_ActorInference(benchmark::State& state) {
 BENCHMARK(BM_ActorInference)->ArgName("batch")->Arg(1)->Arg(50)->UseManualTime()->Iterations(1)
     ->Unit(benchmark::kMicrosecond);
 
-// The core clock while benchmarking (as bench_env's): one dependent add per cycle.
-void BM_ClockProbe(benchmark::State& state) {
-  constexpr int64_t kAdds = 1 << 22;
-  for (auto _ : state) {
-    int64_t x = 0;
-    for (int64_t i = 0; i < kAdds; ++i) {
-      x += i;
-      asm volatile("" : "+r"(x));
-    }
-    benchmark::DoNotOptimize(x);
-  }
-  state.counters["GHz"] = benchmark::Counter(double(kAdds) * double(state.iterations()) / 1e9, benchmark::Counter::kIsRate);
-}
-BENCHMARK(BM_ClockProbe)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sapps
