@@ -1,7 +1,8 @@
 // Speed of the learner (issue 3, acceptance item 3, recorded in BENCHMARKS.md): PPO gradient steps
 // on the AO actor+critic, the single-core SGEMM peak measured the same way, rollout throughput with
 // 50 envs, and batch-1 / batch-50 actor inference through LibTorch. One thread for torch and BLAS
-// (train_ppo and time_actor_inference_us set it; BM_SgemmPeak sets it the same way).
+// (train_ppo and time_actor_inference_us set it; BM_SgemmPeak sets it the same way), except the
+// learner_threads:2 cases, where the gradient steps use both cores (PpoRun::learner_threads).
 //
 // The learner is timed through train_ppo (the API has no single-step function) on a synthetic env
 // that costs ~nothing, as the difference of two runs: repeat_per_collect 20 (60 gradient steps per
@@ -9,8 +10,8 @@
 // collects. Everything but the extra 57 gradient steps per collect cancels (network construction,
 // the collect, the first GAE pass); what remains per extra gradient step is the minibatch forward,
 // backward, gradient-norm clip and Adam step, plus one third of a repeat's GAE recompute with the
-// current critic (recompute_adv, the reference's setting: 2 × 400 critic forwards per repeat of
-// three minibatches).
+// current critic (recompute_adv, the reference's setting; per repeat of three minibatches the critic
+// runs on the 400 states and on the ~70 next states that are not another step's state).
 //
 // FLOP count (analytic; one multiply-add = 2 FLOP; backward = 2 × forward, i.e. 4·MACs, the usual
 // convention; the first layers need no input gradient, so the exact backward is ~5 % lower):
@@ -24,7 +25,8 @@
 //     PPO:   400 · 6 · (actor + critic)
 //     SAPPS: + 400 · 6 · actor              (μ(s′), forward and backward)
 //     CAPS:  + 400 · 6 · actor · 2          (μ(s′) and μ(s̄))
-//     GAE recompute: 800 · 2 · critic       (V(s) and V(s′), forward only)
+//     GAE recompute: 470 · 2 · critic       (V(s) of 400 states, V(s′) of the 70 that are not the
+//                                            next step's s; forward only)
 //   per gradient step = one repeat / 3.
 #include <benchmark/benchmark.h>
 
@@ -107,8 +109,9 @@ std::unique_ptr<VectorEnv> thesis_envs(const std::shared_ptr<const AoSystem>& sy
 }
 
 // The thesis's 50 m/s AO run (configs/ao/v50): H = 320, stack 7, 400 steps per collect, batch 128.
-PpoRun ao_run(const std::string& regulariser, int repeat, int batch, int collects) {
+PpoRun ao_run(const std::string& regulariser, int repeat, int batch, int collects, int learner_threads = 1) {
   PpoRun run;
+  run.learner_threads = learner_threads;
   run.network.kind = "ao";
   run.network.hidden = 320;
   run.regulariser.kind = regulariser;
@@ -143,9 +146,12 @@ Timed timed_train(const PpoRun& run, VectorEnv& envs) {
 }
 
 constexpr double kActorMacs = 508018.0 + 213.0 * 9, kCriticMacs = 508018.0 + 213.0;
+// Critic rows of one GAE recompute: V(s) of the 400 states, V(s′) of the 50 last steps' next states
+// and of the 20 (= 50 · 8/20) steps that end a synthetic episode (the others are the next V(s)).
+constexpr double kRecomputeRows = 400.0 + 50.0 + 20.0;
 
 double flop_per_gradient_step(const std::string& reg) {
-  double per_repeat = 400.0 * 6.0 * (kActorMacs + kCriticMacs) + 800.0 * 2.0 * kCriticMacs;
+  double per_repeat = 400.0 * 6.0 * (kActorMacs + kCriticMacs) + kRecomputeRows * 2.0 * kCriticMacs;
   if (reg == "sapps") per_repeat += 400.0 * 6.0 * kActorMacs;
   if (reg == "caps") per_repeat += 2.0 * 400.0 * 6.0 * kActorMacs;
   return per_repeat / 3.0;
@@ -157,8 +163,9 @@ void BM_LearnerGradientStep(benchmark::State& state, const std::string& reg) {
   auto envs = synthetic_envs();
   double wall = 0, cpu = 0;
   for (auto _ : state) {
-    const Timed full = timed_train(ao_run(reg, 20, 128, kCollects), *envs);
-    const Timed base = timed_train(ao_run(reg, 1, 128, kCollects), *envs);
+    const int threads = int(state.range(0));
+    const Timed full = timed_train(ao_run(reg, 20, 128, kCollects, threads), *envs);
+    const Timed base = timed_train(ao_run(reg, 1, 128, kCollects, threads), *envs);
     const double extra_steps = double(kCollects) * 3.0 * (20 - 1);
     wall = (full.wall - base.wall) / extra_steps;
     cpu = (full.cpu - base.cpu) / extra_steps;
@@ -171,9 +178,9 @@ void BM_LearnerGradientStep(benchmark::State& state, const std::string& reg) {
   state.counters["GFLOP_per_s_cpu"] = flop_per_gradient_step(reg) / cpu / 1e9;
   state.counters["GFLOP_per_step"] = flop_per_gradient_step(reg) / 1e9;
 }
-BENCHMARK_CAPTURE(BM_LearnerGradientStep, ppo, std::string("none"))->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LearnerGradientStep, sapps, std::string("sapps"))->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_LearnerGradientStep, caps, std::string("caps"))->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LearnerGradientStep, ppo, std::string("none"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LearnerGradientStep, sapps, std::string("sapps"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LearnerGradientStep, caps, std::string("caps"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // Single-core SGEMM through LibTorch (C = A·B, float32, A M×K, B K×N), one thread as in train_ppo.
 void BM_SgemmPeak(benchmark::State& state) {

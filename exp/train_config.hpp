@@ -26,7 +26,8 @@ struct TrainConfig {
     int64_t total_steps = 3'840'000;  // env steps (1200 epochs × 3200 in the thesis)
     int64_t steps_per_epoch = 3200;
     int envs = 50;                    // training envs
-    int threads = 1;                  // env stepping threads (torch and BLAS stay single-threaded)
+    int threads = 1;                  // env stepping threads
+    int learner_threads = 1;          // BLAS threads of the gradient steps (torch's own pool stays at one)
     int checkpoint_every_epochs = 10;
   } train;
   struct Eval {

@@ -116,7 +116,8 @@ const KeySpec kKeys[] = {
     {SAPPS_KEY(train, total_steps), closed(1, 1e12), "", "env steps of the whole run; >= train.steps_per_epoch"},
     {SAPPS_KEY(train, steps_per_epoch), closed(1, 1e10), "", "env steps between evaluations; a multiple of ppo.steps_per_collect"},
     {SAPPS_KEY(train, envs), closed(1, 4096), "", "training envs"},
-    {SAPPS_KEY(train, threads), closed(1, 256), "", "env stepping threads (torch and BLAS stay single-threaded)"},
+    {SAPPS_KEY(train, threads), closed(1, 256), "", "env stepping threads; results do not depend on it"},
+    {SAPPS_KEY(train, learner_threads), closed(1, 256), "", "BLAS threads of the returns and gradient steps (the env threads are idle then); results are repeatable for the same value, set it to the cores"},
     {SAPPS_KEY(train, checkpoint_every_epochs), closed(1, 1'000'000), "", "epochs between checkpoints"},
 
     // [eval]

@@ -131,6 +131,7 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
   r.checkpoint_every_epochs = c.train.checkpoint_every_epochs;
   r.eval_every_epochs = c.eval.every_epochs;
   r.seed = seed;
+  r.learner_threads = c.train.learner_threads;
   r.stack = c.env.stack;
   r.frame_obs_dim = c.ao.detector.pixels * c.ao.detector.pixels;
   r.config_toml = train_config_to_toml(c);

@@ -63,18 +63,24 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
   return l;
 }
 
-void set_torch_threads() {
-  // One thread per process for torch and BLAS; parallelism comes from the env threads. Debian's
-  // libtorch calls BLAS through libblas.so.3: with OpenBLAS behind it (libopenblas0-pthread, installed
-  // by scripts/install-deps.sh; the reference BLAS is ~20x slower) its own thread count is set here.
-  static const bool once = [] {
+// Threads of the matrix products. Debian's libtorch calls BLAS through libblas.so.3: with OpenBLAS
+// behind it (libopenblas0-pthread, installed by scripts/install-deps.sh; the reference BLAS is ~20x
+// slower) its thread count is set here. Torch's own intra-op pool stays at one thread: with two, its
+// spinning OpenMP workers took the second core from OpenBLAS's (a SAPPS gradient step 18.1 ms with
+// two BLAS threads, 23.0 ms with two torch threads, 21.4 ms with one of each; bench_learner).
+void use_blas_threads(int n) {
+  static int current = 0;
+  static auto* openblas = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (current == 0) {
     at::set_num_threads(1);
     at::set_num_interop_threads(1);
-    if (auto* set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
-    return true;
-  }();
-  (void)once;
+  }
+  if (n == current) return;
+  if (openblas) openblas(n);
+  current = n;
 }
+
+void set_torch_threads() { use_blas_threads(1); }
 
 // The Adam optimiser with LipsNet's K in its own parameter group (its own learning rate).
 std::unique_ptr<torch::optim::Adam> make_optimiser(ActorCritic& model, const PpoRun& run) {
@@ -352,6 +358,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
 
   for (int64_t collect = steps / B; collect < collects_total; ++collect) {
     // ---- collect T steps from each of the N envs ----
+    use_blas_threads(1);
     for (int t = 0; t < T; ++t) {
       torch::Tensor mu_t;
       {
@@ -388,6 +395,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       obs = vs.obs;
     }
     steps += B;
+    use_blas_threads(run.learner_threads);
 
     const torch::Tensor states = to_tensor(s_buf, B, S), next_states = to_tensor(s2_buf, B, S);
     const torch::Tensor actions = to_tensor(a_buf, B, A);
@@ -395,16 +403,27 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     // ---- returns and advantages (GAE per env, with return normalisation) ----
     torch::Tensor v_old, returns_t, adv_t;
     auto compute_returns = [&]() {
+      // V(s′) of a step that did not end an episode is V(s) of the env's next step: only the last
+      // step's and the ended steps' next states need their own critic pass (~1/8 of the rows).
       std::vector<float> v(B), v2(B);
+      std::vector<int64_t> own;  // rows whose next state is not the following row's state
+      for (int idx = 0; idx < B; ++idx) {
+        const bool follows = idx + N < B && std::memcmp(&s2_buf[size_t(idx) * S], &s_buf[size_t(idx + N) * S],
+                                                        sizeof(float) * size_t(S)) == 0;
+        if (!follows) own.push_back(idx);
+      }
       {
-        torch::NoGradGuard ng;
+        c10::InferenceMode guard;
         for (int c0 = 0; c0 < B; c0 += 256) {  // chunks of 256, as the reference
           const int n = std::min(256, B - c0);
           const torch::Tensor a = model->value(states.narrow(0, c0, n)).contiguous();
-          const torch::Tensor b = model->value(next_states.narrow(0, c0, n)).contiguous();
           std::copy(a.data_ptr<float>(), a.data_ptr<float>() + n, v.begin() + c0);
-          std::copy(b.data_ptr<float>(), b.data_ptr<float>() + n, v2.begin() + c0);
         }
+        const torch::Tensor rows = torch::from_blob(own.data(), {int64_t(own.size())}, torch::kInt64);
+        const torch::Tensor b = model->value(next_states.index_select(0, rows)).contiguous();
+        for (size_t k = 0; k < own.size(); ++k) v2[size_t(own[k])] = b.data_ptr<float>()[k];
+        for (int idx = 0; idx + N < B; ++idx)
+          if (!std::binary_search(own.begin(), own.end(), int64_t(idx))) v2[size_t(idx)] = v[size_t(idx + N)];
       }
       v_old = torch::from_blob(v.data(), {B}, torch::kFloat32).clone();
       const double scale = P.rew_norm ? std::sqrt(ret_rms.var + 1e-8) : 1.0;
@@ -448,7 +467,19 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         const torch::Tensor idx = torch::from_blob(perm.data() + start, {len}, torch::kInt64).clone();
         start += len;
         const torch::Tensor s = states.index_select(0, idx);
-        const torch::Tensor mu = model->mean(s);
+        // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
+        torch::Tensor s2, s_bar;
+        if (sapps || caps) s2 = next_states.index_select(0, idx);
+        if (caps) {
+          // s̄ ~ N(s, σ²) on the observation frames only (the reference AO) or on the whole state.
+          const int noisy = (run.caps.noise_on == "observations" && run.stack > 0) ? run.stack * run.frame_obs_dim : S;
+          std::vector<float> noise(size_t(len) * S, 0.0f);
+          for (int k = 0; k < len; ++k)
+            for (int j = 0; j < noisy; ++j) noise[size_t(k) * S + j] = float(run.caps.sigma * rng.normal());
+          s_bar = s + torch::from_blob(noise.data(), {len, S}).clone();
+        }
+        const torch::Tensor mu_all = model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar}) : s);
+        const torch::Tensor mu = mu_all.narrow(0, 0, len);
         torch::Tensor k_now;
         if (lipsnet) k_now = model->actor->last_k;
         const torch::Tensor ratio = torch::exp(log_prob(actions.index_select(0, idx), mu, model->log_std) -
@@ -472,8 +503,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
 
         torch::Tensor reg = torch::zeros({}, torch::kFloat32);
         if (sapps || caps) {
-          const torch::Tensor s2 = next_states.index_select(0, idx);
-          const torch::Tensor mu_next = model->mean(s2);
+          const torch::Tensor mu_next = mu_all.narrow(0, len, len);
           if (sapps) {
             const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
             const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
@@ -486,13 +516,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
             reg = sapps_term(mu, mu_next, d, torch::from_blob(e1.data(), {len}).clone(),
                              torch::from_blob(e2.data(), {len}).clone(), run.sapps.lambda, run.sapps.c_hm);
           } else {
-            // s̄ ~ N(s, σ²) on the observation frames only (the reference AO) or on the whole state.
-            const int noisy = (run.caps.noise_on == "observations" && run.stack > 0) ? run.stack * run.frame_obs_dim : S;
-            std::vector<float> noise(size_t(len) * S, 0.0f);
-            for (int k = 0; k < len; ++k)
-              for (int j = 0; j < noisy; ++j) noise[size_t(k) * S + j] = float(run.caps.sigma * rng.normal());
-            const torch::Tensor s_bar = s + torch::from_blob(noise.data(), {len, S}).clone();
-            reg = caps_term(mu, mu_next, model->mean(s_bar), run.caps.lambda_t, run.caps.lambda_s);
+            reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * len, len), run.caps.lambda_t, run.caps.lambda_s);
           }
           loss = loss + reg;
         }
@@ -516,6 +540,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     if (P.lr_decay) set_learning_rates(*optimiser, run, std::max(0.0, 1.0 - double(updates) / double(collects_total)));
 
     // ---- epoch bookkeeping ----
+    use_blas_threads(1);
     const bool last = collect + 1 == collects_total;
     if (steps >= int64_t(epoch + 1) * run.steps_per_epoch || last) {
       ++epoch;

@@ -34,6 +34,9 @@ struct PpoRun {
   int checkpoint_every_epochs = 10;
   int eval_every_epochs = 1;
   uint64_t seed = 0;
+  // BLAS threads of the returns and the gradient steps (the env threads are idle then); the collect
+  // and evaluation use one. The same value gives the same results; 1 and 2 differ in the last bits.
+  int learner_threads = 1;
   // State layout: stack > 0 for the AO frame stack [stack × frame_obs_dim, stack × action_dim].
   int stack = 0, frame_obs_dim = 0;
   std::string out_dir;  // "" = no checkpoints (tests)

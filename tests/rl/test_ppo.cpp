@@ -114,6 +114,23 @@ TEST(Ppo, SameSeedSameRecords) {
   EXPECT_NE(records_of(other), a);
 }
 
+// Two BLAS threads in the gradient steps (train.learner_threads): OpenBLAS's static split of the
+// products keeps a run repeatable. (Its results differ from one thread's in the last bits.)
+TEST(Ppo, TwoLearnerThreadsSameRecords) {
+  PpoRun r = small_run(7);
+  r.network.hidden = 256;  // products large enough for OpenBLAS to use both threads
+  r.ppo.batch_size = 100;
+  r.ppo.repeat_per_collect = 2;
+  r.total_steps = 3000;
+  r.steps_per_epoch = 1000;
+  r.regulariser.kind = "sapps";
+  r.sapps.distance = "full";
+  r.learner_threads = 2;
+  const auto a = records_of(r), b = records_of(r);
+  ASSERT_EQ(a.size(), 4u);
+  EXPECT_EQ(a, b);
+}
+
 TEST(Ppo, ResumedRunEndsExactlyAsAnUninterruptedOne) {
   const std::string dir = testing::TempDir() + "/sapps_resume_test";
   std::filesystem::remove_all(dir);
