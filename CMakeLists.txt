@@ -54,6 +54,8 @@ sapps_floor(sapps_control control sapps_envs)
 # LibTorch stays inside rl/ (networks, PPO, regularisers); rl's headers that exp/ and apps/ include
 # are torch-free.
 sapps_floor(sapps_rl rl sapps_envs ${TORCH_LIBRARIES})
+# Adam's per-element square root vectorises only without errno (the values are never negative).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/rl/adam_kernel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only
 # read configs do not load it (Torch's CMake forces libtorch_cpu into every binary that links it).
 set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp ${CMAKE_SOURCE_DIR}/exp/report.cpp)

@@ -22,6 +22,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "rl/adam.hpp"
 #include "rl/gae.hpp"
 #include "rl/networks.hpp"
 #include "rl/regularisers.hpp"
@@ -82,19 +83,20 @@ void use_blas_threads(int n) {
 
 void set_torch_threads() { use_blas_threads(1); }
 
-// The Adam optimiser with LipsNet's K in its own parameter group (its own learning rate).
-std::unique_ptr<torch::optim::Adam> make_optimiser(ActorCritic& model, const PpoRun& run) {
-  std::vector<torch::optim::OptimizerParamGroup> groups;
-  groups.emplace_back(model->other_parameters(), std::make_unique<torch::optim::AdamOptions>(run.ppo.lr));
+// Adam with LipsNet's K in its own parameter group (its own learning rate).
+std::unique_ptr<Adam> make_optimiser(ActorCritic& model, const PpoRun& run) {
+  std::vector<Adam::Group> groups;
+  groups.push_back({model->other_parameters(), run.ppo.lr});
   const auto ks = model->k_parameters();
-  if (!ks.empty()) groups.emplace_back(ks, std::make_unique<torch::optim::AdamOptions>(run.lipsnet.lr_k));
-  return std::make_unique<torch::optim::Adam>(std::move(groups), torch::optim::AdamOptions(run.ppo.lr));
+  if (!ks.empty()) groups.push_back({ks, run.lipsnet.lr_k});
+  return std::make_unique<Adam>(std::move(groups));
 }
 
-void set_learning_rates(torch::optim::Adam& opt, const PpoRun& run, double scale) {
-  auto& groups = opt.param_groups();
-  static_cast<torch::optim::AdamOptions&>(groups[0].options()).lr(run.ppo.lr * scale);
-  if (groups.size() > 1) static_cast<torch::optim::AdamOptions&>(groups[1].options()).lr(run.lipsnet.lr_k * scale);
+// Linear decay to zero over the run (ppo.lr_decay), after `updates` of `total` collects.
+void set_learning_rates(Adam& opt, const PpoRun& run, int64_t updates, int64_t total) {
+  const double scale = std::max(0.0, 1.0 - double(updates) / double(total));
+  opt.set_lr(0, run.ppo.lr * scale);
+  if (opt.groups() > 1) opt.set_lr(1, run.lipsnet.lr_k * scale);
 }
 
 // ---- checkpoint helpers ----
@@ -257,6 +259,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     optimiser->load(o);
     steps = read_i64(in, "steps");
     updates = read_i64(in, "updates");
+    if (P.lr_decay) set_learning_rates(*optimiser, run, updates, collects_total);
     epoch = int(read_i64(in, "epoch"));
     const int64_t replay_bytes = read_i64(in, "replay_bytes");
     // A fresh tensor per key: InputArchive::read copies into a defined tensor (and its dtype).
@@ -526,8 +529,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         }
         optimiser->zero_grad();
         loss.backward();
-        if (P.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(model->parameters(), P.max_grad_norm);
-        optimiser->step();
+        optimiser->step(P.max_grad_norm);  // clip the global gradient norm, then Adam
         loss_sums[0] += clip_loss.item<double>();
         loss_sums[1] += vf_loss.item<double>();
         loss_sums[2] += entropy.item<double>();
@@ -537,7 +539,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       }
     }
     ++updates;
-    if (P.lr_decay) set_learning_rates(*optimiser, run, std::max(0.0, 1.0 - double(updates) / double(collects_total)));
+    if (P.lr_decay) set_learning_rates(*optimiser, run, updates, collects_total);
 
     // ---- epoch bookkeeping ----
     use_blas_threads(1);

@@ -1,0 +1,103 @@
+#pragma once
+// Adam (torch.optim.Adam's defaults: β = (0.9, 0.999), ε = 1e-8, no weight decay) with the global
+// gradient-norm clip of clip_grad_norm_, one fused pass per parameter tensor. Torch's C++ Adam and
+// clip take about ten passes over the ~10⁶ parameters of the AO networks per gradient step.
+// Parameter groups share the step count and have their own learning rate (LipsNet's K).
+// Included by rl/ppo.cpp only (it needs LibTorch).
+#include <torch/torch.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "rl/adam_kernel.hpp"
+
+namespace sapps {
+
+class Adam {
+ public:
+  struct Group {
+    std::vector<torch::Tensor> params;
+    double lr = 1e-3;
+  };
+
+  explicit Adam(std::vector<Group> groups) : groups_(std::move(groups)) {
+    for (const Group& g : groups_)
+      for (const torch::Tensor& p : g.params) {
+        m_.push_back(torch::zeros_like(p));
+        v_.push_back(torch::zeros_like(p));
+      }
+  }
+
+  size_t groups() const { return groups_.size(); }
+  void set_lr(size_t group, double lr) { groups_.at(group).lr = lr; }
+
+  // Gradients to zero in place (what torch 1.13's C++ zero_grad does).
+  void zero_grad() {
+    for (const Group& g : groups_)
+      for (const torch::Tensor& p : g.params)
+        if (p.grad().defined()) p.mutable_grad().zero_();
+  }
+
+  // Scales the gradients by min(1, max_norm / (‖g‖ + 1e-6)) when max_norm > 0 (clip_grad_norm_),
+  // then one Adam update of every parameter that has a gradient. Returns ‖g‖ before the clip.
+  double step(double max_norm) {
+    double sum_sq = 0;
+    for (const Group& g : groups_)
+      for (const torch::Tensor& p : g.params)
+        if (p.grad().defined()) sum_sq += adam_sum_of_squares(p.grad().data_ptr<float>(), size_t(p.numel()));
+    const double norm = std::sqrt(sum_sq);
+    AdamStep a;
+    a.step = ++step_;
+    a.grad_scale = max_norm > 0 ? float(std::min(1.0, max_norm / (norm + 1e-6))) : 1.0f;
+    torch::NoGradGuard no_grad;
+    size_t k = 0;
+    for (const Group& g : groups_) {
+      a.lr = float(g.lr);
+      for (const torch::Tensor& p : g.params) {
+        const size_t i = k++;
+        if (!p.grad().defined()) continue;
+        adam_update(p.data_ptr<float>(), p.grad().data_ptr<float>(), m_[i].data_ptr<float>(), v_[i].data_ptr<float>(),
+                    size_t(p.numel()), a);
+      }
+    }
+    return norm;
+  }
+
+  void save(torch::serialize::OutputArchive& out) const {
+    out.write("step", torch::tensor({step_}, torch::kInt64));
+    for (size_t i = 0; i < m_.size(); ++i) {
+      out.write(key('m', i), m_[i]);
+      out.write(key('v', i), v_[i]);
+    }
+  }
+
+  void load(torch::serialize::InputArchive& in) {
+    torch::Tensor t;
+    in.read("step", t);
+    step_ = t.item<int64_t>();
+    for (size_t i = 0; i < m_.size(); ++i) {
+      torch::Tensor m, v;
+      in.read(key('m', i), m);
+      in.read(key('v', i), v);
+      if (!m.sizes().equals(m_[i].sizes()) || !v.sizes().equals(v_[i].sizes()))
+        throw std::runtime_error("Adam state " + std::to_string(i) + " does not match the network");
+      m_[i].copy_(m);
+      v_[i].copy_(v);
+    }
+  }
+
+ private:
+  // Archive keys m0, v0, m1, ... (built by append: GCC 12 warns falsely on "m" + std::to_string).
+  static std::string key(char moment, size_t i) {
+    std::string k(1, moment);
+    k.append(std::to_string(i));
+    return k;
+  }
+
+  std::vector<Group> groups_;
+  std::vector<torch::Tensor> m_, v_;  // one per parameter, in group order
+  int64_t step_ = 0;
+};
+
+}  // namespace sapps
