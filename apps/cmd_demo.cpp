@@ -29,6 +29,10 @@ TrainConfig demo_config() {
   c.ao.atmosphere.velocity = 50;
   c.train.total_steps = 48000;  // 15 epochs of 3200 steps
   c.train.checkpoint_every_epochs = 5;
+  // Two cores (this machine's); fixed rather than detected, so the printed figures are the same on
+  // every machine (results depend on learner_threads, not on threads).
+  c.train.threads = 2;
+  c.train.learner_threads = 2;
   return c;
 }
 }  // namespace
