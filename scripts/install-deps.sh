@@ -8,6 +8,7 @@ packages=(
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   libpng-dev
   libtorch-dev libgloo-dev libopenblas0-pthread
+  libmujoco-dev libqhull-dev
 )
 missing=()
 for p in "${packages[@]}"; do
