@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -14,6 +15,12 @@ namespace {
 // The reply text as quoted in errors: at most 120 characters.
 std::string excerpt(const std::string& line) {
   return "'" + (line.size() > 120 ? line.substr(0, 120) + "..." : line) + "'";
+}
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
 }
 
 std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
@@ -115,8 +122,16 @@ json PlantEnv::request(json message, double timeout_s, const std::string& what) 
   const auto start = std::chrono::steady_clock::now();
   while (true) {
     const double left = timeout_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (left <= 0) throw PlantError("no reply within " + std::to_string(timeout_s) + " s");
-    const std::string line = link_.read_line(left);
+    std::string line;
+    try {
+      if (left <= 0) throw PlantError("timeout");
+      line = link_.read_line(left);
+    } catch (const PlantError&) {
+      // Say the request's whole timeout, not what was left of it after skipped stale replies.
+      if (link_.up() && std::chrono::steady_clock::now() - start >= std::chrono::duration<double>(timeout_s))
+        throw PlantError("no reply within " + seconds_text(timeout_s));
+      throw;
+    }
     json reply;
     try {
       reply = json::parse(line);

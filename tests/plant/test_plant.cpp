@@ -4,6 +4,9 @@
 // caller's data as it was, and send the safe stop when the link is still up.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
