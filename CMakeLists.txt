@@ -29,6 +29,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); used only by rl/
+find_package(mujoco REQUIRED)  # Debian's libmujoco-dev (2.2.2); used by envs/mujoco_*
 
 # One static library per floor; each floor links only the floors below it.
 function(sapps_floor name dir)
@@ -49,7 +50,8 @@ sapps_floor(sapps_optics optics sapps_core Eigen3::Eigen PkgConfig::FFTW3)
 # The readout kernel's AVX-512 copy; the code picks it at run time only on CPUs that have it.
 set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512dq;-mavx512bw;-mprefer-vector-width=512")
-sapps_floor(sapps_envs envs sapps_optics PkgConfig::TOMLPP nlohmann_json::nlohmann_json)
+sapps_floor(sapps_envs envs sapps_optics PkgConfig::TOMLPP nlohmann_json::nlohmann_json mujoco::mujoco)
+target_compile_definitions(sapps_envs PRIVATE SAPPS_MUJOCO_MODEL_DIR="${CMAKE_SOURCE_DIR}/models/mujoco")
 sapps_floor(sapps_control control sapps_envs)
 # LibTorch stays inside rl/ (networks, PPO, regularisers); rl's headers that exp/ and apps/ include
 # are torch-free.

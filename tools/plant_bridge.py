@@ -216,8 +216,8 @@ class CrazyflieHover:
         info = {"height": z, "roll": self.roll, "pitch": self.pitch}
         terminated = False
         if not (-90 < self.roll < 90 and -60 < self.pitch < 60):
-            self.scf.cf.commander.send_stop_setpoint()  # motors off at once
-            self.mc, self.flying, terminated = None, False, True
+            self.motors_off()
+            terminated = True
         elif z >= a.target + a.ceiling_margin:
             self.stop("ceiling")
             terminated = True
@@ -232,9 +232,17 @@ class CrazyflieHover:
             time.sleep(3.0)
         self.mc, self.flying = None, False
 
+    def motors_off(self):
+        # The MotionCommander's thread re-sends hover set-points: end it first (cflib has no public call).
+        thread = getattr(self.mc, "_thread", None)
+        if thread is not None:
+            thread.stop()
+        self.scf.cf.commander.send_stop_setpoint()
+        self.mc, self.flying = None, False
+
     def close(self):
         self.stop("close")
-        self.scf.cf.commander.send_stop_setpoint()
+        self.motors_off()
         self.scf.close_link()
 
 

@@ -2,6 +2,7 @@
 // bounds, episode ends, the realistic mode's delay, latency and lag, and determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>

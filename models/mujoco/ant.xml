@@ -1,0 +1,71 @@
+<!-- sapps Ant, authored from spec/mujoco-tasks.md §5.4 (Gymnasium v4 model facts); dynamics only, no visuals, no unused init_qpos. -->
+<mujoco model="ant">
+  <compiler angle="degree" coordinate="local" inertiafromgeom="true"/>
+  <option integrator="RK4" timestep="0.01"/>
+  <default>
+    <joint limited="true" armature="1" damping="1"/>
+    <geom type="capsule" size="0.08" contype="1" conaffinity="0" condim="3" density="5" friction="1 0.5 0.5" margin="0.01"/>
+    <motor ctrllimited="true" ctrlrange="-1 1" gear="150"/>
+  </default>
+  <worldbody>
+    <geom name="floor" type="plane" size="40 40 40" conaffinity="1"/>
+    <body name="torso" pos="0 0 0.75">
+      <geom name="torso_geom" type="sphere" size="0.25"/>
+      <joint name="root" type="free" limited="false" armature="0" damping="0" margin="0.01"/>
+      <body name="front_left_leg">
+        <geom name="aux_1_geom" fromto="0 0 0 0.2 0.2 0"/>
+        <body name="aux_1" pos="0.2 0.2 0">
+          <joint name="hip_1" type="hinge" axis="0 0 1" range="-30 30"/>
+          <geom name="left_leg_geom" fromto="0 0 0 0.2 0.2 0"/>
+          <body pos="0.2 0.2 0">
+            <joint name="ankle_1" type="hinge" axis="-1 1 0" range="30 70"/>
+            <geom name="left_ankle_geom" fromto="0 0 0 0.4 0.4 0"/>
+          </body>
+        </body>
+      </body>
+      <body name="front_right_leg">
+        <geom name="aux_2_geom" fromto="0 0 0 -0.2 0.2 0"/>
+        <body name="aux_2" pos="-0.2 0.2 0">
+          <joint name="hip_2" type="hinge" axis="0 0 1" range="-30 30"/>
+          <geom name="right_leg_geom" fromto="0 0 0 -0.2 0.2 0"/>
+          <body pos="-0.2 0.2 0">
+            <joint name="ankle_2" type="hinge" axis="1 1 0" range="-70 -30"/>
+            <geom name="right_ankle_geom" fromto="0 0 0 -0.4 0.4 0"/>
+          </body>
+        </body>
+      </body>
+      <body name="back_leg">
+        <geom name="aux_3_geom" fromto="0 0 0 -0.2 -0.2 0"/>
+        <body name="aux_3" pos="-0.2 -0.2 0">
+          <joint name="hip_3" type="hinge" axis="0 0 1" range="-30 30"/>
+          <geom name="back_leg_geom" fromto="0 0 0 -0.2 -0.2 0"/>
+          <body pos="-0.2 -0.2 0">
+            <joint name="ankle_3" type="hinge" axis="-1 1 0" range="-70 -30"/>
+            <geom name="third_ankle_geom" fromto="0 0 0 -0.4 -0.4 0"/>
+          </body>
+        </body>
+      </body>
+      <body name="right_back_leg">
+        <geom name="aux_4_geom" fromto="0 0 0 0.2 -0.2 0"/>
+        <body name="aux_4" pos="0.2 -0.2 0">
+          <joint name="hip_4" type="hinge" axis="0 0 1" range="-30 30"/>
+          <geom name="rightback_leg_geom" fromto="0 0 0 0.2 -0.2 0"/>
+          <body pos="0.2 -0.2 0">
+            <joint name="ankle_4" type="hinge" axis="1 1 0" range="30 70"/>
+            <geom name="fourth_ankle_geom" fromto="0 0 0 0.4 -0.4 0"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="hip_4"/>
+    <motor joint="ankle_4"/>
+    <motor joint="hip_1"/>
+    <motor joint="ankle_1"/>
+    <motor joint="hip_2"/>
+    <motor joint="ankle_2"/>
+    <motor joint="hip_3"/>
+    <motor joint="ankle_3"/>
+  </actuator>
+</mujoco>
