@@ -45,7 +45,7 @@ function(sapps_floor name dir)
   endif()
 endfunction()
 
-sapps_floor(sapps_core core Threads::Threads PNG::PNG)
+sapps_floor(sapps_core core Threads::Threads PNG::PNG PkgConfig::TOMLPP)
 sapps_floor(sapps_optics optics sapps_core Eigen3::Eigen PkgConfig::FFTW3)
 # The readout kernel's AVX-512 copy; the code picks it at run time only on CPUs that have it.
 set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp PROPERTIES
@@ -78,6 +78,8 @@ target_compile_definitions(sapps PRIVATE SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/c
 if(SAPPS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # The canonical Gymnasium models next to the clone, when there (the tests skip without them).
+  target_compile_definitions(test_mujoco PRIVATE SAPPS_SHARED_MODELS="${CMAKE_SOURCE_DIR}/../shared/mujoco-models")
 endif()
 if(SAPPS_BUILD_BENCH)
   add_subdirectory(bench)

@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/config_registry.hpp"
 #include "envs/ao_config.hpp"
 
 namespace sapps {
@@ -33,7 +34,7 @@ void apply_override(AoConfig& config, const std::string& assignment);
 // One value already read from a file, checked as a file's value is (unknown key with a suggestion,
 // type, range); `where` is appended to error messages (" (at file:3:5)"). For readers of files that
 // hold AoConfig's sections among their own (exp/train_config_io.cpp).
-using AoConfigValue = std::variant<bool, long long, double, std::string>;
+using AoConfigValue = ConfigValue;
 void apply_ao_config_value(AoConfig& config, const std::string& key, const AoConfigValue& value,
                            const std::string& where);
 
@@ -56,6 +57,9 @@ std::vector<std::string> ao_config_keys();
 
 // The keys whose values differ between a and b, in table order.
 std::vector<std::string> ao_config_differences(const AoConfig& a, const AoConfig& b);
+
+// The registry itself, for configs that hold an AoConfig among their own keys (add_nested).
+const ConfigRegistry<AoConfig>& ao_config_registry();
 
 // The preset names available in config_dir (its .toml files without the extension), sorted.
 std::vector<std::string> ao_config_presets(const std::string& config_dir);

@@ -54,11 +54,11 @@ TEST(TrainConfigErrors, UnknownKeysSuggestTheClosest) {
   expect_file_error("lr = 1e-6\n", "lr");
   expect_file_error("ppo = 1\n", "ppo", {"is a section"});
   expect_file_error("[ppo]\nlr = 1e-6\n[ppo.sub]\nx = 1\n", "ppo.sub", {"unknown key"});  // sections do not nest
-  expect_file_error("[ppo]\nlr = { value = 1e-6 }\n", "ppo.lr", {"expected a single value, got a table"});
+  expect_file_error("[ppo]\nlr = { value = 1e-6 }\n", "ppo.lr", {"expected a float (an integer is accepted), got a table"});
 }
 
 TEST(TrainConfigErrors, WrongTypes) {
-  expect_file_error("[ppo]\nlr = \"fast\"\n", "ppo.lr", {"expected a number, got a string", ":2:6)"});
+  expect_file_error("[ppo]\nlr = \"fast\"\n", "ppo.lr", {"expected a float (an integer is accepted), got a string", ":2:6)"});
   expect_file_error("[train]\nenvs = 50.0\n", "train.envs", {"expected an integer, got a float"});
   expect_file_error("[ppo]\nvalue_clip = 1\n", "ppo.value_clip", {"expected a boolean"});
   expect_file_error("[regulariser]\nkind = 1\n", "regulariser.kind", {"expected a string"});
@@ -67,7 +67,7 @@ TEST(TrainConfigErrors, WrongTypes) {
   expect_override_error("train.envs=abc", "train.envs", {"expected an integer, got 'abc'"});
   expect_override_error("train.envs=5.5", "train.envs", {"expected an integer"});
   expect_override_error("ppo.norm_adv=1", "ppo.norm_adv", {"expected a boolean"});
-  expect_override_error("ppo.lr=fast", "ppo.lr", {"expected a number"});
+  expect_override_error("ppo.lr=fast", "ppo.lr", {"expected a float"});
   expect_override_error("train.total_steps=99999999999999999999", "train.total_steps", {"too large"});
 }
 
@@ -91,14 +91,14 @@ TEST(TrainConfigErrors, OutOfRangeNamesTheRange) {
 
 TEST(TrainConfigErrors, BadEnumValuesListTheAllowedOnes) {
   expect_override_error("regulariser.kind=lipsnet", "regulariser.kind",
-                        {"one of none, sapps, caps, lipsnet_g, lipsnet_l", "got \"lipsnet\""});
-  expect_override_error("sapps.epsilon=gaussian", "sapps.epsilon", {"one of half_normal, constant"});
-  expect_override_error("sapps.distance=l2", "sapps.distance", {"one of frame_mean, full"});
-  expect_override_error("caps.noise_on=actions", "caps.noise_on", {"one of observations, state"});
-  expect_override_error("network.kind=cnn", "network.kind", {"one of ao, mlp"});
-  expect_override_error("network.activation=gelu", "network.activation", {"one of tanh, relu"});
-  expect_override_error("ppo.action_bound_method=tanh", "ppo.action_bound_method", {"one of clip, none"});
-  expect_file_error("[regulariser]\nkind = \"SAPPS\"\n", "regulariser.kind", {"one of none, sapps"});
+                        {"one of none|sapps|caps|lipsnet_g|lipsnet_l", "got \"lipsnet\""});
+  expect_override_error("sapps.epsilon=gaussian", "sapps.epsilon", {"one of half_normal|constant"});
+  expect_override_error("sapps.distance=l2", "sapps.distance", {"one of frame_mean|full"});
+  expect_override_error("caps.noise_on=actions", "caps.noise_on", {"one of observations|state"});
+  expect_override_error("network.kind=cnn", "network.kind", {"one of ao|mlp"});
+  expect_override_error("network.activation=gelu", "network.activation", {"one of tanh|relu"});
+  expect_override_error("ppo.action_bound_method=tanh", "ppo.action_bound_method", {"one of clip|none"});
+  expect_file_error("[regulariser]\nkind = \"SAPPS\"\n", "regulariser.kind", {"one of none|sapps"});
   expect_override_error("atmosphere.mode=static", "atmosphere.mode", {"quasi_static"});  // an AO key
 }
 
