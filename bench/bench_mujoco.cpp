@@ -29,7 +29,7 @@ void BM_MujocoStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_MujocoStep)->ArgName("task")->DenseRange(0, 5)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_MujocoStep)->ArgName("task")->DenseRange(0, 5)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_MujocoVectorStep(benchmark::State& state) {
   const std::string task = kTasks[state.range(0)];

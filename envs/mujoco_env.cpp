@@ -1,5 +1,6 @@
 #include "envs/mujoco_env.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include "core/error.hpp"

@@ -20,7 +20,7 @@ TaskShape task_shape(const std::string& task) {
   if (task == "ant") return {15, 14, 8, {"torso", "aux_1", "aux_4"}};
   if (task == "swimmer") return {5, 5, 2, {"torso", "mid", "back"}};
   if (task == "reacher") return {4, 4, 2, {"fingertip", "target"}};
-  throw FileError("no MuJoCo task '" + task + "'");
+  throw ConfigError("task", "no MuJoCo task '" + task + "'");
 }
 
 }  // namespace

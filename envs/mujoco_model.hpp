@@ -12,7 +12,7 @@ class MujocoModel {
  public:
   // Compiles `path` and checks it is a model of `task` (nq, nv, nu and the bodies the task reads).
   // FileError naming the file: missing, unreadable, an MJCF compile error (MuJoCo's message), or the
-  // wrong model for the task (what differs).
+  // wrong model for the task (what differs). ConfigError for an unknown task.
   static std::shared_ptr<const MujocoModel> load(const std::string& path, const std::string& task);
 
   ~MujocoModel();

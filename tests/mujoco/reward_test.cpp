@@ -136,6 +136,22 @@ TEST(MujocoReward, AntContactForces) {
   EXPECT_TRUE(touched);
 }
 
+// cfrc_ext rows are torque (3) then force (3): at rest the four feet carry the weight in entry 5.
+TEST(MujocoReward, AntContactForceLayout) {
+  MujocoConfig c = mujoco_defaults("ant");
+  c.use_contact_forces = true;
+  Rollout r(c);
+  for (int s = 0; s < 100; ++s) r.env->step(std::vector<double>(8, 0.0), r.t);
+  const mjModel* m = r.env->model();
+  double total_mass = 0, feet_normal = 0;
+  for (int b = 0; b < m->nbody; ++b) total_mass += m->body_mass[b];
+  for (int b : {4, 7, 10, 13}) {  // the ankle bodies
+    feet_normal += r.env->data()->cfrc_ext[6 * b + 5];
+    EXPECT_EQ(r.t.obs[27 + 6 * b + 5], 1.0) << b;  // clipped to contact_force_max
+  }
+  EXPECT_NEAR(feet_normal, total_mass * 9.81, 0.05 * total_mass * 9.81);
+}
+
 // Reacher: the reward belongs to the state before the step; the previous observation holds the
 // fingertip-target vector.
 TEST(MujocoReward, ReacherRewardBeforeSimulating) {
