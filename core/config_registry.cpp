@@ -84,7 +84,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 // Empty if v is allowed, else the reason ("must be > 0, got -1").
 std::string numeric_violation(const ConfigKeyInfo& k, double v, const std::string& shown) {
   const ConfigLimits& l = k.limits;
-  const bool ok = std::isfinite(v) && (l.lo_open ? v > l.lo : v >= l.lo) && (l.hi_open ? v < l.hi : v <= l.hi) &&
+  const bool ok = (std::isfinite(v) || (l.infinite_ok && !std::isnan(v))) && (l.lo_open ? v > l.lo : v >= l.lo) && (l.hi_open ? v < l.hi : v <= l.hi) &&
                   (!l.even || std::fmod(v, 2.0) == 0.0);
   if (ok) return "";
   return "must be " + describe_allowed(k) + ", got " + shown;
@@ -201,7 +201,7 @@ std::string describe_allowed(const ConfigKeyInfo& k) {
   } else if (has_hi) {
     s = (l.hi_open ? "< " : "<= ") + num(l.hi);
   } else {
-    s = "any finite value";
+    s = l.infinite_ok ? "any value, ±inf included" : "any finite value";
   }
   if (l.even) s += " and even";
   return s;

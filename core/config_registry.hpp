@@ -28,6 +28,7 @@ struct ConfigLimits {
   double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
   bool lo_open = false, hi_open = false;
   bool even = false;
+  bool infinite_ok = false;  // ±inf allowed (bounds that may be open-ended: "inf" in TOML)
 };
 
 namespace limits {
@@ -39,6 +40,7 @@ constexpr ConfigLimits closed(double lo, double hi) { return {lo, hi, false, fal
 constexpr ConfigLimits open_closed(double lo, double hi) { return {lo, hi, true, false, false}; }
 constexpr ConfigLimits open(double lo, double hi) { return {lo, hi, true, true, false}; }
 constexpr ConfigLimits even_in(double lo, double hi) { return {lo, hi, false, false, true}; }
+constexpr ConfigLimits any_or_infinite() { return {-kInf, kInf, false, false, false, true}; }
 }  // namespace limits
 
 enum class ConfigKind { boolean, integer, real, choice, text };

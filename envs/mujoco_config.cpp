@@ -46,16 +46,16 @@ MujocoConfig mujoco_defaults(const std::string& task) {
     c.max_episode_steps = 50;
     c.ctrl_cost_weight = 1.0;
   } else {
-    throw ConfigError("task", "'" + task + "' is not one of halfcheetah, walker2d, hopper, ant, swimmer, reacher");
+    throw ConfigError("mujoco.task", "'" + task + "' is not one of halfcheetah, walker2d, hopper, ant, swimmer, reacher");
   }
   return c;
 }
 
 void validate(const MujocoConfig& c) {
   mujoco_defaults(c.task);  // the task name
-  if (c.frame_skip < 1) throw ConfigError("frame_skip", "must be >= 1, got " + std::to_string(c.frame_skip));
+  if (c.frame_skip < 1) throw ConfigError("mujoco.frame_skip", "must be >= 1, got " + std::to_string(c.frame_skip));
   if (c.max_episode_steps < 1)
-    throw ConfigError("max_episode_steps", "must be >= 1, got " + std::to_string(c.max_episode_steps));
+    throw ConfigError("mujoco.max_episode_steps", "must be >= 1, got " + std::to_string(c.max_episode_steps));
   auto finite = [](const char* key, double v) {
     if (!std::isfinite(v)) throw ConfigError(key, "must be finite");
   };
@@ -64,15 +64,15 @@ void validate(const MujocoConfig& c) {
   finite("healthy_reward", c.healthy_reward);
   finite("contact_cost_weight", c.contact_cost_weight);
   if (!(c.reset_noise_scale >= 0 && std::isfinite(c.reset_noise_scale)))
-    throw ConfigError("reset_noise_scale", "must be finite and >= 0");
+    throw ConfigError("mujoco.reset_noise_scale", "must be finite and >= 0");
   // Infinite bounds are allowed (Hopper's z has none above); an empty range is not.
-  if (!(c.healthy_z_min <= c.healthy_z_max)) throw ConfigError("healthy_z_min", "must be <= healthy_z_max");
+  if (!(c.healthy_z_min <= c.healthy_z_max)) throw ConfigError("mujoco.healthy_z_min", "must be <= mujoco.healthy_z_max");
   if (!(c.healthy_angle_min <= c.healthy_angle_max))
-    throw ConfigError("healthy_angle_min", "must be <= healthy_angle_max");
+    throw ConfigError("mujoco.healthy_angle_min", "must be <= mujoco.healthy_angle_max");
   if (!(c.healthy_state_min <= c.healthy_state_max))
-    throw ConfigError("healthy_state_min", "must be <= healthy_state_max");
+    throw ConfigError("mujoco.healthy_state_min", "must be <= mujoco.healthy_state_max");
   if (!(c.contact_force_min <= c.contact_force_max))
-    throw ConfigError("contact_force_min", "must be <= contact_force_max");
+    throw ConfigError("mujoco.contact_force_min", "must be <= mujoco.contact_force_max");
 }
 
 std::string mujoco_model_file(const std::string& task) {

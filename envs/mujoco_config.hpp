@@ -40,7 +40,7 @@ struct MujocoConfig {
 // The Gymnasium v4 defaults of `task` (ConfigError on an unknown task).
 MujocoConfig mujoco_defaults(const std::string& task);
 
-// Throws ConfigError naming the first key out of range.
+// Throws ConfigError naming the first key out of range (keys as in the registry: mujoco.frame_skip).
 void validate(const MujocoConfig& config);
 
 // The model file of config.task: model_dir, else $SAPPS_MUJOCO_MODELS, else the shipped models.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "core/config_registry.hpp"
@@ -141,6 +142,16 @@ void require_ao_preset(const std::string& preset, const std::string& config_dir)
                                       preset_list(ao_config_presets(config_dir)) + " (the .toml files in " + config_dir + ")");
 }
 
+// Training presets have a [train] section (a line beginning "[train]"); env presets in the same
+// folders (configs/mujoco/hopper.toml) do not.
+bool has_train_section(const std::string& file) {
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("[train]", 0) == 0) return true;
+  return false;
+}
+
 }  // namespace
 
 std::vector<std::string> train_config_presets(const std::string& config_dir) {
@@ -151,7 +162,8 @@ std::vector<std::string> train_config_presets(const std::string& config_dir) {
        it.increment(ec)) {
     if (!it->is_regular_file(ec) || it->path().extension() != ".toml") continue;
     const fs::path rel = it->path().lexically_relative(config_dir);
-    if (rel.has_parent_path()) names.push_back((rel.parent_path() / rel.stem()).generic_string());
+    if (rel.has_parent_path() && has_train_section(it->path().string()))
+      names.push_back((rel.parent_path() / rel.stem()).generic_string());
   }
   std::sort(names.begin(), names.end());
   return names;

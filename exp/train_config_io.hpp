@@ -41,7 +41,8 @@ std::string train_config_to_toml(const TrainConfig& c);
 std::string train_config_reference_markdown();
 
 // The training presets of config_dir: the .toml files in its subfolders, as relative paths without
-// the extension ("ao/v50/sapps"), sorted. The top-level files are AO env presets (ao_config_presets).
+// the extension ("ao/v50/sapps"), sorted, that have a [train] section. The top-level files are AO env
+// presets (ao_config_presets); configs/mujoco/<task>.toml are MuJoCo env presets.
 std::vector<std::string> train_config_presets(const std::string& config_dir);
 
 // TrainConfig's own registry keys in table order ("env.preset", ...); the AO keys are ao_config_keys().

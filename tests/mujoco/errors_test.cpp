@@ -76,7 +76,7 @@ TEST(MujocoErrors, BadConfig) {
     mujoco_defaults("humanoid");
     ADD_FAILURE() << "no ConfigError";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "task");
+    EXPECT_EQ(e.key(), "mujoco.task");
   }
   MujocoConfig c = mujoco_defaults("ant");
   c.frame_skip = 0;
@@ -84,7 +84,7 @@ TEST(MujocoErrors, BadConfig) {
     MujocoEnv::create(c);
     ADD_FAILURE() << "no ConfigError";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "frame_skip");
+    EXPECT_EQ(e.key(), "mujoco.frame_skip");
   }
 }
 

@@ -1,0 +1,106 @@
+#include "envs/mujoco_config_io.hpp"
+
+#include <filesystem>
+#include <sstream>
+
+#include "core/error.hpp"
+
+namespace sapps {
+namespace {
+
+using namespace limits;
+
+#define KEY(member, ...) \
+  config_key<MujocoConfig>("mujoco." #member, [](MujocoConfig& c) -> auto& { return c.member; }, __VA_ARGS__)
+
+// Every member of MujocoConfig, in struct order. Defaults are those of the task (mujoco_defaults).
+std::vector<ConfigKey<MujocoConfig>> mujoco_keys() {
+  return {
+      KEY(task, {}, "halfcheetah|walker2d|hopper|ant|swimmer|reacher", "the Gymnasium v4 task; the other keys start from its defaults"),
+      KEY(model_dir, {}, "", "directory of the model files with the canonical names; empty = $SAPPS_MUJOCO_MODELS, else the shipped models/mujoco"),
+      KEY(frame_skip, closed(1, 1000), "", "mj_step calls per env step (dt = timestep × frame_skip)"),
+      KEY(max_episode_steps, closed(1, 100'000'000), "", "the TimeLimit: truncated = true on this step since reset"),
+      KEY(forward_reward_weight, any_value(), "", "weight of the forward velocity term"),
+      KEY(ctrl_cost_weight, any_value(), "", "weight of ‖a‖² (of the raw, unclipped action)"),
+      KEY(healthy_reward, any_value(), "", "walker2d, hopper, ant: reward per step while healthy (v4: on every step when terminating)"),
+      KEY(terminate_when_unhealthy, {}, "", "walker2d, hopper, ant: end the episode when unhealthy"),
+      KEY(healthy_z_min, any_or_infinite(), "", "torso height lower bound (walker2d, hopper: strict; ant: inclusive)"),
+      KEY(healthy_z_max, any_or_infinite(), "", "torso height upper bound (hopper: inf)"),
+      KEY(healthy_angle_min, any_or_infinite(), "", "walker2d, hopper: torso pitch lower bound (strict)"),
+      KEY(healthy_angle_max, any_or_infinite(), "", "walker2d, hopper: torso pitch upper bound (strict)"),
+      KEY(healthy_state_min, any_or_infinite(), "", "hopper: lower bound of qpos[2:] and qvel (strict)"),
+      KEY(healthy_state_max, any_or_infinite(), "", "hopper: upper bound of qpos[2:] and qvel (strict)"),
+      KEY(reset_noise_scale, at_least(0), "", "reset noise scale (reacher: fixed ±0.1 / ±0.005, as v4)"),
+      KEY(exclude_current_positions_from_observation, {}, "", "leave the x (and y) position out of the observation (not reacher)"),
+      KEY(use_contact_forces, {}, "", "ant: append the clipped cfrc_ext of all 14 bodies (111-D) and charge the contact cost"),
+      KEY(contact_cost_weight, any_value(), "", "ant: weight of Σ clip(cfrc_ext)²"),
+      KEY(contact_force_min, any_value(), "", "ant: lower clip of cfrc_ext"),
+      KEY(contact_force_max, any_value(), "", "ant: upper clip of cfrc_ext"),
+  };
+}
+
+#undef KEY
+
+std::string resolve(const std::string& name_or_file, const std::string& config_dir) {
+  if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
+    if (!std::filesystem::is_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
+    return name_or_file;
+  }
+  const std::string file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
+  if (!std::filesystem::is_regular_file(file)) {
+    std::string list;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "mujoco", ec))
+      if (e.path().extension() == ".toml") list += (list.empty() ? "" : ", ") + ("mujoco/" + e.path().stem().string());
+    throw ConfigError(name_or_file, "unknown MuJoCo preset; available: " + (list.empty() ? "(none)" : list));
+  }
+  return file;
+}
+
+}  // namespace
+
+const ConfigRegistry<MujocoConfig>& mujoco_config_registry() {
+  static const ConfigRegistry<MujocoConfig> registry(mujoco_keys());
+  return registry;
+}
+
+MujocoConfig load_mujoco_config(const std::string& name_or_file, const std::vector<std::string>& overrides,
+                                const std::string& config_dir) {
+  const auto& r = mujoco_config_registry();
+  const std::string file = name_or_file.empty() ? "" : resolve(name_or_file, config_dir);
+  // The task first (its defaults are the starting point); the scratch pass also checks every key.
+  MujocoConfig scratch;
+  if (!file.empty()) r.apply_file(scratch, file);
+  for (const std::string& o : overrides) r.apply_override(scratch, o);
+  MujocoConfig c = mujoco_defaults(scratch.task);
+  if (!file.empty()) r.apply_file(c, file);
+  for (const std::string& o : overrides) r.apply_override(c, o);
+  validate_mujoco_config(c);
+  return c;
+}
+
+void validate_mujoco_config(const MujocoConfig& c) {
+  mujoco_config_registry().check_ranges(c);
+  validate(c);
+}
+
+std::string mujoco_config_to_toml(const MujocoConfig& c) {
+  return "# MuJoCo task configuration, every key (written by sapps::mujoco_config_to_toml).\n" +
+         mujoco_config_registry().to_toml(c);
+}
+
+std::string mujoco_config_reference_markdown() {
+  std::ostringstream out;
+  out << "# MuJoCo task configuration keys\n\n"
+         "<!-- Generated by sapps::mujoco_config_reference_markdown() from the registry in envs/mujoco_config_io.cpp.\n"
+         "     Do not edit by hand: run `SAPPS_REGENERATE_DOCS=1 <build>/tests/test_mujoco` to rewrite it. -->\n\n"
+         "A MuJoCo env configuration is a preset (`mujoco/halfcheetah` is `configs/mujoco/halfcheetah.toml`; "
+         "also `mujoco/walker2d`, `mujoco/hopper`, `mujoco/ant`, `mujoco/swimmer`, `mujoco/reacher`) or any `.toml` "
+         "file, then overrides `mujoco.key=value`. `mujoco.task` is read first: every other key starts from that "
+         "task's Gymnasium v4 default (shared/spec/mujoco-tasks.md), not from the column below, which shows "
+         "HalfCheetah's. Keys a task does not use are ignored by it. Bounds may be `inf` / `-inf`.\n";
+  out << mujoco_config_registry().reference_tables(mujoco_defaults("halfcheetah"));
+  return out.str();
+}
+
+}  // namespace sapps
