@@ -1,4 +1,5 @@
-// sapps bench env: time env.step on one thread (warm-up excluded).
+// sapps bench env: time env.step on one thread (warm-up excluded). --config names an AO preset
+// (thesis, physical, a .toml file) or a MuJoCo one (mujoco/halfcheetah, ...).
 #include <algorithm>
 #include <memory>
 
@@ -6,6 +7,8 @@
 #include "core/rng.hpp"
 #include "core/timer.hpp"
 #include "envs/ao_env.hpp"
+#include "envs/mujoco_config_io.hpp"
+#include "envs/mujoco_env.hpp"
 
 namespace sapps::cli {
 
@@ -23,37 +26,52 @@ void add_bench_commands(CLI::App& app) {
   env_cmd->add_option("--steps", o->steps, "timed steps")->capture_default_str();
   env_cmd->add_option("--warmup", o->warmup, "untimed steps first")->capture_default_str();
   env_cmd->callback([o] {
+    // One timing loop for any env: random actions in [-1, 1], a reset when an episode ends.
+    auto time_steps = [&](Env& env, uint64_t seed) {
+      std::vector<double> obs;
+      Info info;
+      env.reset(seed, obs, info);
+      Rng rng(seed, 99);
+      std::vector<double> action(env.action_space().size());
+      Transition t;
+      std::vector<double> times;
+      for (int s = 0; s < o->warmup + o->steps; ++s) {
+        for (double& a : action) a = rng.uniform(-1, 1);
+        Timer timer;
+        env.step(action, t);
+        const double us = timer.elapsed_us();
+        if (s >= o->warmup) times.push_back(us);
+        if (t.terminated || t.truncated) env.reset(std::nullopt, obs, info);
+      }
+      std::sort(times.begin(), times.end());
+      double total = 0;
+      for (double v : times) total += v;
+      return nlohmann::json{{"us_per_step_median", times[times.size() / 2]},
+                            {"us_per_step_p90", times[size_t(0.9 * (times.size() - 1))]},
+                            {"steps_per_s", 1e6 * double(times.size()) / total},
+                            {"steps", int(times.size())}};
+    };
+    if (o->config.config.rfind("mujoco/", 0) == 0) {
+      const MujocoConfig c = load_mujoco_config(o->config.config, o->config.sets, config_dir());
+      Timer build;
+      auto env = MujocoEnv::create(c, 0, 0);
+      const double construct_us = build.elapsed_us();
+      nlohmann::json j = time_steps(*env, 0);
+      j["construct_us"] = construct_us;
+      j["task"] = c.task;
+      print_json(j);
+      return;
+    }
     const AoConfig c = load_config(o->config);
     Timer build;
     auto system = std::make_shared<const AoSystem>(c);
     auto env = AoEnv::create(system, 0, uint64_t(c.sim.seed));
     const double construct_us = build.elapsed_us();
-    std::vector<double> obs;
-    Info info;
-    env->reset(uint64_t(c.sim.seed), obs, info);
-    Rng rng(uint64_t(c.sim.seed), 99);
-    std::vector<double> action(env->action_space().size());
-    Transition t;
-    std::vector<double> times;
-    for (int s = 0; s < o->warmup + o->steps; ++s) {
-      for (double& a : action) a = rng.uniform(-1, 1);
-      Timer timer;
-      env->step(action, t);
-      const double us = timer.elapsed_us();
-      if (s >= o->warmup) times.push_back(us);
-      if (t.truncated) env->reset(std::nullopt, obs, info);
-    }
-    std::sort(times.begin(), times.end());
-    const double median = times[times.size() / 2], p90 = times[size_t(0.9 * (times.size() - 1))];
-    double total = 0;
-    for (double v : times) total += v;
-    print_json({{"us_per_step_median", median},
-                {"us_per_step_p90", p90},
-                {"steps_per_s", 1e6 * double(times.size()) / total},
-                {"steps", int(times.size())},
-                {"construct_us", construct_us},
-                {"precision", c.sim.precision},
-                {"velocity", c.atmosphere.velocity}});
+    nlohmann::json j = time_steps(*env, uint64_t(c.sim.seed));
+    j["construct_us"] = construct_us;
+    j["precision"] = c.sim.precision;
+    j["velocity"] = c.atmosphere.velocity;
+    print_json(j);
   });
 }
 
