@@ -257,8 +257,10 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
       row.wall_s = mean_std(wall).mean;
       t.groups.push_back(std::move(row));
     }
-    // The same test screens for every method of a seed: each distinct seed once.
+    // The same test screens for every method of a seed: each distinct seed once. The classical
+    // controllers drive the AO env only: other envs' experiments get no reference rows.
     for (const auto& controller : options.references) {
+      if (first->config.env.kind != "ao") break;
       ReportRow row = row_for(key);
       row.kind = controller;
       row.method = reference_label(controller);

@@ -1,21 +1,24 @@
 #pragma once
-// Everything a training run reads: the env (an AO preset plus its keys), the networks, PPO and the
+// Everything a training run reads: the env (an AO preset plus its keys, or a MuJoCo task), the networks, PPO and the
 // smoothness terms, run length and threads, evaluation. Plain data; exp/train_config_io.hpp loads
 // it from TOML (configs/ao/...) with `--set` overrides and range checks.
 #include <cstdint>
 #include <string>
 
 #include "envs/ao_config.hpp"
+#include "envs/mujoco_config.hpp"
 #include "rl/ppo_config.hpp"
 
 namespace sapps {
 
 struct TrainConfig {
   struct Env {
-    std::string preset = "thesis";    // AO preset the [sim], [atmosphere], ... sections of this file override
-    int stack = 7;                    // frame stack k of observations and actions (spec §4.1)
+    std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task
+    std::string preset = "thesis";    // ao: the preset the [sim], [atmosphere], ... sections of this file override
+    int stack = 7;                    // ao: frame stack k of observations and actions (spec §4.1)
   } env;
-  AoConfig ao;                        // the env's own keys (sections sim, atmosphere, dm, ...)
+  AoConfig ao;                        // env.kind = ao: the env's own keys (sections sim, atmosphere, dm, ...)
+  MujocoConfig mujoco;                // env.kind = mujoco: the [mujoco] section
   NetworkConfig network;
   PpoConfig ppo;
   RegulariserConfig regulariser;

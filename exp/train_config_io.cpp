@@ -11,6 +11,7 @@
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
 #include "envs/ao_config_io.hpp"
+#include "envs/mujoco_config_io.hpp"
 
 namespace sapps {
 namespace {
@@ -28,8 +29,9 @@ using config_detail::toml_quote;
 std::vector<ConfigKey<TrainConfig>> train_keys() {
   return {
     // [env]
-    KEY(env, preset, {}, "", "AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
-    KEY(env, stack, closed(1, 64), "", "frame stack k of observations and actions (spec §4.1)"),
+    KEY(env, kind, {}, "ao|mujoco", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md)"),
+    KEY(env, preset, {}, "", "ao: the AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
+    KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (spec §4.1)"),
 
     // [network]
     KEY(network, kind, {}, "ao|mlp", "ao: observation and action encoders + combiner (spec §4.2); mlp: [H, H] (spec §4.3)"),
@@ -104,11 +106,13 @@ const ConfigRegistry<TrainConfig>& own_registry() {
   return registry;
 }
 
-// Every key a training file or override may name: TrainConfig's, then the AO env's (c.ao).
+// Every key a training file or override may name: TrainConfig's, then the AO env's (c.ao) and the
+// MuJoCo task's (c.mujoco).
 const ConfigRegistry<TrainConfig>& file_registry() {
   static const ConfigRegistry<TrainConfig> registry = [] {
     ConfigRegistry<TrainConfig> r(train_keys());
     r.add_nested(ao_config_registry(), [](TrainConfig& c) -> AoConfig& { return c.ao; });
+    r.add_nested(mujoco_config_registry(), [](TrainConfig& c) -> MujocoConfig& { return c.mujoco; });
     return r;
   }();
   return registry;
@@ -175,16 +179,22 @@ TrainConfig load_train_config(const std::string& name_or_file, const std::vector
                               const std::string& config_dir) {
   const std::string file = name_or_file.empty() ? "" : resolve_file(name_or_file, config_dir);
 
-  // The AO preset first (from the last env.preset override, else the file): the file's AO sections
-  // and the AO overrides apply on top of it. The scratch pass also checks every key of the file.
+  // The env first: the AO preset (from the last env.preset override, else the file) or the MuJoCo
+  // task's v4 defaults; the file's env keys and the overrides apply on top of it. The scratch pass
+  // also checks every key of the file.
   TrainConfig scratch;
   if (!file.empty()) file_registry().apply_file(scratch, file);
-  for (const std::string& o : overrides)
-    if (config_detail::split_assignment(o, " (in override '" + o + "')").first == "env.preset") apply_train_override(scratch, o);
-  require_ao_preset(scratch.env.preset, config_dir);
-
+  for (const std::string& o : overrides) {
+    const std::string key = config_detail::split_assignment(o, " (in override '" + o + "')").first;
+    if (key == "env.preset" || key == "env.kind" || key == "mujoco.task") apply_train_override(scratch, o);
+  }
   TrainConfig c;
-  c.ao = load_ao_config(scratch.env.preset, {}, config_dir);
+  if (scratch.env.kind == "ao") {
+    require_ao_preset(scratch.env.preset, config_dir);
+    c.ao = load_ao_config(scratch.env.preset, {}, config_dir);
+  } else {
+    c.mujoco = mujoco_defaults(scratch.mujoco.task);
+  }
   if (!file.empty()) file_registry().apply_file(c, file);
   for (const std::string& o : overrides) apply_train_override(c, o);
   validate_train_config(c);
@@ -197,7 +207,13 @@ void apply_train_override(TrainConfig& c, const std::string& assignment) {
 
 void validate_train_config(const TrainConfig& c) {
   own_registry().check_ranges(c);
-  validate_ao_config(c.ao);
+  if (c.env.kind == "ao") {
+    validate_ao_config(c.ao);
+  } else {
+    validate_mujoco_config(c.mujoco);
+    if (c.network.kind == "ao")
+      throw ConfigError("network.kind", "must be mlp with env.kind = mujoco (the ao network reads a frame-stacked AO state)");
+  }
 
   // Cross-key checks: what the collector, the trainer and the networks need.
   const auto n = [](long long v) { return std::to_string(v); };
@@ -219,9 +235,10 @@ void validate_train_config(const TrainConfig& c) {
                                               toml_quote(c.network.kind));
 }
 
+// The env's sections follow TrainConfig's: the AO env's or the MuJoCo task's, whichever env.kind names.
 std::string train_config_to_toml(const TrainConfig& c) {
   return "# Training configuration, every key (written by sapps::train_config_to_toml).\n" + own_registry().to_toml(c) +
-         "\n" + ao_config_to_toml(c.ao);
+         "\n" + (c.env.kind == "ao" ? ao_config_to_toml(c.ao) : mujoco_config_to_toml(c.mujoco));
 }
 
 std::string train_config_reference_markdown() {
@@ -233,16 +250,17 @@ std::string train_config_reference_markdown() {
          "(`ao/v50/sapps` is `configs/ao/v50/sapps.toml`) or any `.toml` file, followed by overrides "
          "`section.name=value` applied in order. Besides the sections below, a file may hold any section of the "
          "AO environment (`[sim]`, `[atmosphere]`, `[dm]`, ...: `docs/config.md`), and an override may name any "
-         "AO key (`atmosphere.velocity=500`).\n\n"
+         "AO key (`atmosphere.velocity=500`). With `env.kind = mujoco` the env is a MuJoCo task instead: the file's "
+         "`[mujoco]` section (`docs/mujoco-config.md`), starting from the task's Gymnasium v4 defaults.\n\n"
          "Order: the defaults below (those of `TrainConfig` in `exp/train_config.hpp` and `rl/ppo_config.hpp`); "
          "the AO environment loaded from `env.preset` (taken from the last `env.preset=` override, else from the "
-         "file); every other key of the file; the overrides; then the checks. Unknown keys, wrong types, values "
+         "file), or the MuJoCo task's defaults; every other key of the file; the overrides; then the checks. Unknown keys, wrong types, values "
          "outside the allowed range and unknown enum values are errors naming the key. An integer is accepted for "
          "a float.\n\n"
          "Cross-key checks: `ppo.steps_per_collect` is a multiple of `train.envs`; `train.steps_per_epoch` is a "
          "multiple of `ppo.steps_per_collect`; `train.total_steps` >= `train.steps_per_epoch`; with "
          "`network.kind = ao`, `network.max_action` > 0; `regulariser.kind = lipsnet_g` or `lipsnet_l` needs "
-         "`network.kind = ao`.\n\n"
+         "`network.kind = ao`, which needs `env.kind = ao`.\n\n"
          "The presets of `configs/ao/` (`v5`, `v50`, `v500`: the thesis's dynamic 5, 50 and 500 m/s runs; "
          "`quasi_static_dr0_2`, `quasi_static_dr0_5`: frozen screens at D/r0 = 2 and 5), each as `ppo`, `sapps`, "
          "`caps`, `lipsnet_g` and `lipsnet_l`, write out the values of shared/spec/rl-reference.md §5.2.\n";

@@ -17,6 +17,7 @@
 #include "envs/ao_env.hpp"
 #include "envs/frame_stack.hpp"
 #include "exp/train_config_io.hpp"
+#include "exp/train_envs.hpp"
 #include "rl/smoothness.hpp"
 
 namespace sapps {
@@ -25,16 +26,9 @@ namespace {
 
 uint64_t test_seed(const TrainConfig& c, uint64_t seed) { return seed + c.eval.seed_offset; }
 
-std::vector<std::unique_ptr<Env>> make_envs(const TrainConfig& c, const std::shared_ptr<const AoSystem>& system, int n,
-                                            uint64_t seed) {
-  std::vector<std::unique_ptr<Env>> envs;
-  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<FrameStack>(AoEnv::create(system, i, seed), c.env.stack));
-  return envs;
-}
-
 // Metrics of one set of test episodes: actions[e] = T × A executed actions, couplings and returns.
 EvalResult summarise(const std::vector<std::vector<double>>& actions, const std::vector<double>& coupling_sums,
-                     const std::vector<int>& lengths, const std::vector<double>& returns, int A) {
+                     const std::vector<int>& lengths, const std::vector<double>& returns, int A, bool has_coupling) {
   EvalResult r;
   r.episodes = int(returns.size());
   double coupling = 0, steps = 0;
@@ -43,7 +37,7 @@ EvalResult summarise(const std::vector<std::vector<double>>& actions, const std:
     steps += lengths[e];
     r.return_mean += returns[e] / double(returns.size());
   }
-  r.coupling_mean = steps > 0 ? coupling / steps : std::numeric_limits<double>::quiet_NaN();
+  r.coupling_mean = steps > 0 && has_coupling ? coupling / steps : std::numeric_limits<double>::quiet_NaN();
   r.action_fluctuation = action_fluctuation(actions, A);
   // Sm per action dimension over the episodes, then the mean over dimensions (the reference has no
   // AO Sm; its MuJoCo code used dimension 0 only).
@@ -132,17 +126,16 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
   r.eval_every_epochs = c.eval.every_epochs;
   r.seed = seed;
   r.learner_threads = c.train.learner_threads;
-  r.stack = c.env.stack;
-  r.frame_obs_dim = c.ao.detector.pixels * c.ao.detector.pixels;
+  r.stack = c.env.kind == "ao" ? c.env.stack : 0;
+  r.frame_obs_dim = c.env.kind == "ao" ? c.ao.detector.pixels * c.ao.detector.pixels : 0;
   r.config_toml = train_config_to_toml(c);
   return r;
 }
 
 EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes) {
   const int n = episodes > 0 ? episodes : c.eval.episodes;
-  auto system = std::make_shared<const AoSystem>(c.ao);
   const uint64_t ts = test_seed(c, seed);
-  VectorEnv envs(make_envs(c, system, n, ts), c.train.threads);
+  VectorEnv envs(TrainEnvs(c).make_many(n, ts), c.train.threads);
   const int A = envs.action_space().size();
   const auto& low = envs.action_space().low;
   const auto& high = envs.action_space().high;
@@ -153,6 +146,7 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
   std::vector<double> coupling(n, 0.0), returns(n, 0.0);
   std::vector<int> lengths(n, 0);
   std::vector<uint8_t> done(n, 0);
+  bool has_coupling = false;  // the AO env reports it; MuJoCo tasks do not
   VectorStep vs;
   for (int remaining = n; remaining > 0;) {
     policy.mean_actions(obs, n, mu);
@@ -163,16 +157,17 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
       if (done[i]) continue;
       actions[i].insert(actions[i].end(), act.begin() + size_t(i) * A, act.begin() + size_t(i + 1) * A);
       returns[i] += vs.rewards[i];
-      if (vs.infos[i].has("coupling")) coupling[i] += vs.infos[i].get("coupling");
+      if (vs.infos[i].has("coupling")) coupling[i] += vs.infos[i].get("coupling"), has_coupling = true;
       ++lengths[i];
       if (vs.terminated[i] || vs.truncated[i]) done[i] = 1, --remaining;
     }
     obs = vs.obs;
   }
-  return summarise(actions, coupling, lengths, returns, A);
+  return summarise(actions, coupling, lengths, returns, A, has_coupling);
 }
 
 EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& name, int episodes) {
+  if (c.env.kind != "ao") throw InputError("the " + name + " controller drives the AO env only (env.kind = " + c.env.kind + ")");
   const int n = episodes > 0 ? episodes : c.eval.episodes;
   auto system = std::make_shared<const AoSystem>(c.ao);
   const uint64_t ts = test_seed(c, seed);
@@ -195,7 +190,7 @@ EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::s
       actions[i].insert(actions[i].end(), env->action_space().size(), 0.0);  // no RL action
     } while (!t.terminated && !t.truncated);
   }
-  return summarise(actions, coupling, lengths, returns, system->action_dim());
+  return summarise(actions, coupling, lengths, returns, system->action_dim(), true);
 }
 
 nlohmann::json eval_json(const EvalResult& r) {
@@ -225,8 +220,7 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   }
   write_file_atomically(out_dir + "/config.toml", run.config_toml);
 
-  auto system = std::make_shared<const AoSystem>(c.ao);
-  VectorEnv envs(make_envs(c, system, c.train.envs, seed), c.train.threads);
+  VectorEnv envs(TrainEnvs(c).make_many(c.train.envs, seed), c.train.threads);
 
   std::unique_ptr<EpochLogs> logs;
   bool logs_open = false;
@@ -287,13 +281,11 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   std::filesystem::remove(tmp);
   PpoRun run = make_ppo_run(c, seed);
   // The env's spaces decide the dimensions.
-  auto system = std::make_shared<const AoSystem>(c.ao);
-  FrameStack probe(AoEnv::create(system, 0, seed), c.env.stack);
-  auto policy = LoadedPolicy::load(checkpoint, probe.observation_space().size(), probe.action_space().size(), run);
+  const std::unique_ptr<Env> probe = TrainEnvs(c).make(0, seed);
+  auto policy = LoadedPolicy::load(checkpoint, probe->observation_space().size(), probe->action_space().size(), run);
   const EvalResult r = evaluate_policy(c, seed, *policy, episodes);
-  const EvalResult flat = evaluate_controller(c, seed, "flat", episodes);
   nlohmann::json j = eval_json(r);
-  j["flat_coupling_mean"] = eval_json(flat)["coupling_mean"];
+  if (c.env.kind == "ao") j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
   j["seed"] = seed;
   return j;
 }

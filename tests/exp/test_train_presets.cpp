@@ -15,6 +15,7 @@
 #include "core/error.hpp"
 #include "envs/ao_config_io.hpp"
 #include "exp/train_config.hpp"
+#include "envs/mujoco_config_io.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps {
@@ -40,8 +41,10 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
   for (const char* folder : {"quasi_static_dr0_2", "quasi_static_dr0_5", "v5", "v50", "v500"})
     for (const char* name : {"caps", "lipsnet_g", "lipsnet_l", "ppo", "sapps"})
       expected.push_back(std::string("ao/") + folder + "/" + name);
+  for (const char* task : {"ant", "halfcheetah", "reacher", "swimmer", "walker2d"})
+    for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("mujoco/") + task + "/" + name);
   std::sort(expected.begin(), expected.end());
-  EXPECT_EQ(train_config_presets(kConfigDir), expected);
+  EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
   const std::vector<std::string> presets = train_config_presets(kConfigDir);
   EXPECT_EQ(std::find(presets.begin(), presets.end(), "thesis"), presets.end());
@@ -60,13 +63,67 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
     EXPECT_EQ(c.regulariser.kind, file == "ppo" ? "none" : file);
     EXPECT_TRUE(c.lipsnet.apply_k_regulariser);  // the fix is on by default
     EXPECT_EQ(c.sapps.epsilon, "half_normal");
-    EXPECT_EQ(c.sapps.distance, "frame_mean");
+    if (name.rfind("ao/", 0) != 0) continue;  // the MuJoCo presets: MujocoPresetsAreTableB
     EXPECT_EQ(c.caps.noise_on, "observations");
     EXPECT_EQ(c.env.preset, "thesis");
     EXPECT_EQ(c.train.envs, 50);
     EXPECT_EQ(c.eval.episodes, 50);
     EXPECT_EQ(c.train.total_steps, 3'840'000);
   }
+}
+
+// configs/mujoco/<task>/{ppo,sapps,caps}: spec §5.3 (the thesis's Tables B.1-B.6).
+TEST(TrainPresets, MujocoPresetsAreTheReferencesTable) {
+  struct Row {
+    const char* task;
+    int hidden, batch;
+    double lr, caps_t, caps_s, caps_sigma, sapps_lambda, c_hm, eta;
+  };
+  const Row rows[] = {{"ant", 112, 64, 5e-5, 0.1, 0.5, 10, 0.5, 50, 1e-12},
+                      {"halfcheetah", 96, 32, 5e-5, 1e-3, 0.5, 100, 0.1, 1000, 1e-6},
+                      {"reacher", 80, 64, 3e-4, 0.1, 0.05, 1, 1e-3, 100, 1e-12},
+                      {"swimmer", 80, 64, 5e-4, 1e-3, 5e-3, 100, 1e-4, 50, 1e-12},
+                      {"walker2d", 96, 64, 1e-4, 1.0, 0.25, 25, 0.4, 25, 1e-9}};
+  for (const Row& r : rows) {
+    for (const char* m : {"ppo", "sapps", "caps"}) {
+      SCOPED_TRACE(std::string(r.task) + "/" + m);
+      const TrainConfig c = load(std::string("mujoco/") + r.task + "/" + m);
+      EXPECT_EQ(c.env.kind, "mujoco");
+      EXPECT_EQ(c.mujoco.task, r.task);
+      EXPECT_EQ(c.network.kind, "mlp");
+      EXPECT_EQ(c.network.activation, "tanh");
+      EXPECT_EQ(c.network.max_action, 0.0);
+      EXPECT_EQ(c.network.hidden, r.hidden);
+      EXPECT_EQ(c.ppo.batch_size, r.batch);
+      EXPECT_EQ(c.ppo.lr, r.lr);
+      EXPECT_TRUE(c.ppo.lr_decay);
+      EXPECT_FALSE(c.ppo.norm_adv);
+      EXPECT_FALSE(c.ppo.value_clip);
+      EXPECT_EQ(c.ppo.vf_coef, 0.25);
+      EXPECT_EQ(c.ppo.gamma, 0.99);
+      EXPECT_EQ(c.ppo.steps_per_collect, 2048);
+      EXPECT_EQ(c.ppo.repeat_per_collect, 10);
+      EXPECT_EQ(c.caps.lambda_t, r.caps_t);
+      EXPECT_EQ(c.caps.lambda_s, r.caps_s);
+      EXPECT_EQ(c.caps.sigma, r.caps_sigma);
+      EXPECT_EQ(c.caps.noise_on, "state");
+      EXPECT_EQ(c.sapps.lambda, r.sapps_lambda);
+      EXPECT_EQ(c.sapps.c_hm, r.c_hm);
+      EXPECT_EQ(c.sapps.eta, r.eta);
+      EXPECT_EQ(c.sapps.distance, "full");
+      EXPECT_EQ(c.train.envs, 8);
+      EXPECT_EQ(c.eval.episodes, 10);
+      EXPECT_EQ(c.train.total_steps, 300 * 30720);
+      // The task's own v4 values come from its defaults.
+      EXPECT_TRUE(mujoco_config_registry().differences(c.mujoco, mujoco_defaults(r.task)).empty());
+    }
+  }
+  // The env's sections in the stored config are the [mujoco] ones, and it loads back the same.
+  const TrainConfig c = load("mujoco/walker2d/sapps");
+  const std::string toml = train_config_to_toml(c);
+  EXPECT_NE(toml.find("[mujoco]"), std::string::npos);
+  EXPECT_EQ(toml.find("[atmosphere]"), std::string::npos);
+  EXPECT_THROW(load("mujoco/walker2d/sapps", {"network.kind=ao"}), ConfigError);
 }
 
 // Within a folder the files differ only in regulariser.kind, so switching it by --set keeps the case's values.
@@ -179,8 +236,8 @@ TEST(TrainPresets, MandatoryKeysExist) {
   for (const char* key : {"train.total_steps", "train.threads", "train.learner_threads", "train.envs", "eval.episodes", "env.preset", "env.stack",
                           "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One entry per member: env 2, network 6, ppo 16, regulariser 1, sapps 5, caps 4, lipsnet 6, train 6, eval 3.
-  EXPECT_EQ(keys.size(), 49u);
+  // One entry per member: env 3, network 6, ppo 16, regulariser 1, sapps 5, caps 4, lipsnet 6, train 6, eval 3.
+  EXPECT_EQ(keys.size(), 50u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

@@ -132,3 +132,32 @@ TEST(TrainCli, KilledThenResumedEndsAsUninterrupted) {
 }
 
 }  // namespace
+
+namespace {
+
+// A MuJoCo preset end to end, shortened: train, the same seed again, eval of the checkpoint.
+TEST(TrainCli, MujocoPresetTrainsAndEvaluates) {
+  const std::string a = fresh_dir("mj_a"), b = fresh_dir("mj_b");
+  const std::string args =
+      " --config mujoco/walker2d/sapps --set mujoco.max_episode_steps=100 --set ppo.steps_per_collect=256"
+      " --set train.steps_per_epoch=512 --set train.total_steps=1024 --set eval.episodes=3 --seed 5 --out ";
+  const auto ra = run_cli("train" + args + a);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  const auto rb = run_cli("train" + args + b);
+  ASSERT_EQ(rb.code, 0) << rb.out;
+  EXPECT_EQ(records(a), records(b));
+  EXPECT_EQ(records(a).size(), 3u);  // epochs 0..2
+  EXPECT_TRUE(ra.last["test_coupling_mean"].is_null());  // no coupling outside the AO env
+  EXPECT_TRUE(ra.last["test_return"].is_number());
+  EXPECT_EQ(ra.last["steps"].get<int64_t>(), 1024);
+  std::ifstream cfg(a + "/config.toml");
+  std::stringstream ss;
+  ss << cfg.rdbuf();
+  EXPECT_NE(ss.str().find("task = \"walker2d\""), std::string::npos);
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 5");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["return_mean"].get<double>(), ra.last["test_return"].get<double>());
+  EXPECT_FALSE(ev.last.contains("flat_coupling_mean"));
+}
+
+}  // namespace

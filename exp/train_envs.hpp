@@ -1,0 +1,35 @@
+#pragma once
+// The envs of a training configuration, whatever env.kind names: the WSL-AO env behind a frame stack
+// (one AoSystem shared by all of them) or a MuJoCo task (one compiled model shared by all of them).
+// The expensive part is built once, at construction; make() is cheap.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "envs/env.hpp"
+#include "exp/train_config.hpp"
+
+namespace sapps {
+
+class AoSystem;
+class MujocoModel;
+
+class TrainEnvs {
+ public:
+  explicit TrainEnvs(const TrainConfig& c);
+  // Env `index` of a vector env seeded with `seed` (its own random stream).
+  std::unique_ptr<Env> make(int index, uint64_t seed) const;
+  std::vector<std::unique_ptr<Env>> make_many(int n, uint64_t seed) const;
+  // The AO system (env.kind = ao), for the classical controllers; nullptr otherwise.
+  const std::shared_ptr<const AoSystem>& ao_system() const { return ao_; }
+  // The state layout PPO needs: frames of the stack and observations per frame (0, 0 when not stacked).
+  int stack() const;
+  int frame_obs_dim() const;
+
+ private:
+  TrainConfig c_;
+  std::shared_ptr<const AoSystem> ao_;
+  std::shared_ptr<const MujocoModel> mujoco_;
+};
+
+}  // namespace sapps
