@@ -233,8 +233,11 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     logs->write(rec);
     if (!tty) {
       progress << "epoch " << rec.value("epoch", 0) << " steps " << rec.value("steps", int64_t(0));
-      if (rec.contains("test_coupling_mean") && rec["test_coupling_mean"].is_number())
+      if (rec.contains("test_coupling_mean") && rec["test_coupling_mean"].is_number() &&
+          std::isfinite(rec["test_coupling_mean"].get<double>()))
         progress << " test_coupling " << rec["test_coupling_mean"].get<double>();
+      else if (rec.contains("test_return") && rec["test_return"].is_number())
+        progress << " test_return " << rec["test_return"].get<double>();
       progress << " steps/s " << rec.value("steps_per_s", 0.0) << std::endl;
     }
   };
