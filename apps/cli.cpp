@@ -13,7 +13,7 @@ std::string config_dir() {
 }
 
 void add_config_options(CLI::App* app, ConfigOptions& options) {
-  app->add_option("--config", options.config, "preset name (configs/NAME.toml; bench env also takes mujoco/TASK) or path to a TOML file")
+  app->add_option("--config", options.config, "preset name (configs/NAME.toml; bench env also takes mujoco/TASK and quadcopter/hover) or path to a TOML file")
       ->capture_default_str();
   app->add_option("--set", options.sets, "override a key: --set section.key=value (repeatable)");
 }

@@ -1,5 +1,6 @@
 // sapps bench env: time env.step on one thread (warm-up excluded). --config names an AO preset
-// (thesis, physical, a .toml file) or a MuJoCo one (mujoco/halfcheetah, ...).
+// (thesis, physical, a .toml file), a MuJoCo one (mujoco/halfcheetah, ...) or a quadcopter one
+// (quadcopter/hover, quadcopter/hover_realistic).
 #include <algorithm>
 #include <memory>
 
@@ -9,6 +10,8 @@
 #include "envs/ao_env.hpp"
 #include "envs/mujoco_config_io.hpp"
 #include "envs/mujoco_env.hpp"
+#include "envs/quadcopter_config_io.hpp"
+#include "envs/quadcopter_env.hpp"
 
 namespace sapps::cli {
 
@@ -59,6 +62,14 @@ void add_bench_commands(CLI::App& app) {
       nlohmann::json j = time_steps(*env, 0);
       j["construct_us"] = construct_us;
       j["task"] = c.task;
+      print_json(j);
+      return;
+    }
+    if (o->config.config.rfind("quadcopter/", 0) == 0) {
+      const QuadcopterConfig c = load_quadcopter_config(o->config.config, o->config.sets, config_dir());
+      QuadcopterEnv env(c, 0);
+      nlohmann::json j = time_steps(env, uint64_t(c.sim.seed));
+      j["realistic"] = c.realistic.enabled;
       print_json(j);
       return;
     }

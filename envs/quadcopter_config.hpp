@@ -46,7 +46,8 @@ struct QuadcopterConfig {
   } realistic;
 };
 
-// Throws ConfigError naming the first out-of-range key.
+// Throws ConfigError naming the first out-of-range key (envs/quadcopter_config_io.cpp: the registry's
+// ranges, then realistic.radio_latency < sim.dt).
 void validate(const QuadcopterConfig& c);
 
 }  // namespace sapps

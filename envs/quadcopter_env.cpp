@@ -9,26 +9,6 @@
 
 namespace sapps {
 
-void validate(const QuadcopterConfig& c) {
-  auto need = [](bool ok, const char* key, const std::string& msg) {
-    if (!ok) throw ConfigError(key, msg);
-  };
-  need(c.sim.dt > 0 && std::isfinite(c.sim.dt), "sim.dt", "must be > 0");
-  need(c.sim.max_steps >= 1, "sim.max_steps", "must be >= 1");
-  need(c.task.ceiling_margin > 0, "task.ceiling_margin", "must be > 0");
-  need(c.task.initial_height_spread >= 0, "task.initial_height_spread", "must be >= 0");
-  need(c.action.bound > 0, "action.bound", "must be > 0");
-  need(c.action.out_of_range == "clip" || c.action.out_of_range == "error", "action.out_of_range",
-       "must be clip or error, got '" + c.action.out_of_range + "'");
-  need(c.noise.process_spread >= 0, "noise.process_spread", "must be >= 0");
-  need(c.noise.sensor_sigma >= 0, "noise.sensor_sigma", "must be >= 0");
-  need(c.realistic.velocity_time_constant >= 0, "realistic.velocity_time_constant", "must be >= 0");
-  need(c.realistic.delay_steps >= 0, "realistic.delay_steps", "must be >= 0");
-  need(c.realistic.radio_latency >= 0 && c.realistic.radio_latency < c.sim.dt, "realistic.radio_latency",
-       "must be in [0, sim.dt)");
-  need(c.realistic.sensor_sigma >= 0, "realistic.sensor_sigma", "must be >= 0");
-}
-
 QuadcopterEnv::QuadcopterEnv(const QuadcopterConfig& config, int index)
     : config_(config),
       index_(index),
