@@ -224,6 +224,57 @@ TEST(OffPolicy, TerminatedDoesNotBootstrapTruncatedDoes) {
   EXPECT_FLOAT_EQ(y[2].item<float>(), 5.5f);
 }
 
+// One-step episodes with reward 1 from a constant observation: if they terminate, Q = 1; if they
+// are truncated, the trainer must bootstrap, Q = 1/(1 − γ) = 10 (γ = 0.9). Checks the mask inside
+// each trainer, not only td_target.
+class OneStepEnv : public Env {
+ public:
+  explicit OneStepEnv(bool terminate) : terminate_(terminate) {
+    obs_ = Box::uniform({1}, -1, 1);
+    act_ = Box::uniform({1}, -1, 1);
+  }
+  const Box& observation_space() const override { return obs_; }
+  const Box& action_space() const override { return act_; }
+  void reset(std::optional<uint64_t>, std::vector<double>& obs, Info& info) override {
+    obs = {0.0};
+    info.clear();
+  }
+  void step(const std::vector<double>& action, Transition& out) override {
+    check_action(action, 1);
+    out.obs = {0.0};
+    out.reward = 1.0;
+    out.terminated = terminate_;
+    out.truncated = !terminate_;
+    out.info.clear();
+  }
+
+ private:
+  bool terminate_;
+  Box obs_, act_;
+};
+
+TEST(OffPolicy, TrainersBootstrapThroughTruncationOnly) {
+  OffPolicyRun r = small_run(8);
+  r.hidden = {32, 32};
+  r.tau = 0.05;
+  r.learning_starts = 100;
+  r.total_steps = 1500;
+  r.steps_per_epoch = 250;  // the last record's q_mean is the mean over the last 250 updates
+  for (TrainFn train : {train_sac, train_td3, train_ddpg}) {
+    double q[2];
+    for (int terminate = 0; terminate < 2; ++terminate) {
+      std::vector<std::unique_ptr<Env>> e;
+      for (int i = 0; i < 2; ++i) e.push_back(std::make_unique<OneStepEnv>(terminate == 1));
+      VectorEnv envs(std::move(e), 1);
+      double last_q = 0;
+      train(r, envs, {}, [&](const nlohmann::json& j) { if (j.contains("q_mean")) last_q = j["q_mean"]; }, {});
+      q[terminate] = last_q;
+    }
+    EXPECT_NEAR(q[1], 1.0, 0.1) << "terminated episodes must not bootstrap";
+    EXPECT_NEAR(q[0], 10.0, 2.0) << "truncated episodes must bootstrap";
+  }
+}
+
 // ---- seeding and the α floor ----
 
 TEST(OffPolicy, SameSeedSameRecords) {
