@@ -83,7 +83,37 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(lipsnet, k_hidden, closed(2, 8192), "", "LipsNet-L: K-net sizes [2H, k_hidden, k_hidden/2, 1]"),
     KEY(lipsnet, apply_k_regulariser, {}, "", "add λ·mean(K²) to the loss; false reproduces the reference, where it never reached the gradient"),
 
+    // [offpolicy]
+    KEY(offpolicy, hidden, closed(2, 8192), "", "sac/td3/ddpg: width of each hidden layer (actor and Q networks)"),
+    KEY(offpolicy, hidden_layers, closed(1, 16), "", "hidden layers of each network"),
+    KEY(offpolicy, activation, {}, "relu|tanh", "hidden activation"),
+    KEY(offpolicy, actor_lr, open_closed(0, 1), "", "actor Adam learning rate"),
+    KEY(offpolicy, critic_lr, open_closed(0, 1), "", "Q networks' Adam learning rate"),
+    KEY(offpolicy, gamma, closed(0, 1), "", "discount γ"),
+    KEY(offpolicy, tau, open_closed(0, 1), "", "Polyak: target ← (1 − τ)·target + τ·online after each update"),
+    KEY(offpolicy, batch_size, closed(1, 1'000'000), "", "minibatch from the replay buffer"),
+    KEY(offpolicy, buffer_size, closed(1, 1e9), "", "replay buffer capacity, transitions"),
+    KEY(offpolicy, learning_starts, closed(0, 1e12), "", "transitions with uniform random actions before any update"),
+    KEY(offpolicy, train_frequency, closed(1, 1'000'000), "", "vector-env steps between learning phases"),
+    KEY(offpolicy, gradient_steps, closed(1, 1'000'000), "", "updates per learning phase"),
+    KEY(offpolicy, exploration_noise, {}, "gaussian|ou", "td3/ddpg exploration noise (ou: ddpg only)"),
+    KEY(offpolicy, exploration_sigma, closed(0, 10), "", "exploration noise σ, a fraction of the action half-range"),
+    KEY(offpolicy, ou_theta, closed(0, 1), "", "OU mean reversion θ"),
+    KEY(offpolicy, ou_reset_on_episode_end, {}, "", "reset the OU process at episode ends (false: the thesis's old DDPG)"),
+    KEY(offpolicy, policy_delay, closed(1, 1000), "", "td3 (and sac's actor): critic updates per actor and target update"),
+    KEY(offpolicy, target_noise, closed(0, 10), "", "td3 target policy smoothing σ (fraction of the action half-range)"),
+    KEY(offpolicy, target_noise_clip, closed(0, 10), "", "td3 target noise clip (fraction of the action half-range)"),
+    KEY(offpolicy, sac_autotune, {}, "", "sac: learn the temperature α"),
+    KEY(offpolicy, sac_alpha_init, open_closed(0, 1e6), "", "sac: initial α (the fixed α without autotune)"),
+    KEY(offpolicy, sac_alpha_lr, open_closed(0, 1), "", "sac: learning rate of log α"),
+    KEY(offpolicy, sac_target_entropy_auto, {}, "", "sac: target entropy −action_dim (false: offpolicy.sac_target_entropy)"),
+    KEY(offpolicy, sac_target_entropy, closed(-1e6, 1e6), "", "sac: target entropy when not automatic"),
+    KEY(offpolicy, sac_alpha_floor, closed(0, 1e6), "", "sac: α used = max(exp(log α), floor); 0.4 = the thesis's semi-learned α"),
+    KEY(offpolicy, sac_log_std_min, closed(-20, 20), "", "sac: lower bound of log σ"),
+    KEY(offpolicy, sac_log_std_max, closed(-20, 20), "", "sac: upper bound of log σ"),
+
     // [train]
+    KEY(train, algorithm, {}, "ppo|sac|td3|ddpg", "ppo: the [ppo] section (on-policy, rl/ppo.cpp); sac, td3, ddpg: the [offpolicy] section (rl/offpolicy.hpp)"),
     KEY(train, total_steps, closed(1, 1e12), "", "env steps of the whole run; >= train.steps_per_epoch"),
     KEY(train, steps_per_epoch, closed(1, 1e10), "", "env steps between evaluations; a multiple of ppo.steps_per_collect"),
     KEY(train, envs, closed(1, 4096), "", "training envs"),
@@ -211,16 +241,19 @@ void validate_train_config(const TrainConfig& c) {
     validate_ao_config(c.ao);
   } else {
     validate_mujoco_config(c.mujoco);
-    if (c.network.kind == "ao")
+    if (c.train.algorithm == "ppo" && c.network.kind == "ao")
       throw ConfigError("network.kind", "must be mlp with env.kind = mujoco (the ao network reads a frame-stacked AO state)");
   }
 
   // Cross-key checks: what the collector, the trainer and the networks need.
   const auto n = [](long long v) { return std::to_string(v); };
-  if (c.ppo.steps_per_collect % c.train.envs != 0)
+  if (c.train.algorithm != "ppo" && c.train.steps_per_epoch % c.train.envs != 0)
+    throw ConfigError("train.steps_per_epoch", "must be a multiple of train.envs (every env steps equally), got " +
+                                                   n(c.train.steps_per_epoch) + " with train.envs = " + n(c.train.envs));
+  if (c.train.algorithm == "ppo" && c.ppo.steps_per_collect % c.train.envs != 0)
     throw ConfigError("ppo.steps_per_collect", "must be a multiple of train.envs (every env steps equally per collect), got " +
                                                    n(c.ppo.steps_per_collect) + " with train.envs = " + n(c.train.envs));
-  if (c.train.steps_per_epoch % c.ppo.steps_per_collect != 0)
+  if (c.train.algorithm == "ppo" && c.train.steps_per_epoch % c.ppo.steps_per_collect != 0)
     throw ConfigError("train.steps_per_epoch", "must be a multiple of ppo.steps_per_collect, got " +
                                                    n(c.train.steps_per_epoch) + " with ppo.steps_per_collect = " +
                                                    n(c.ppo.steps_per_collect));
@@ -230,6 +263,12 @@ void validate_train_config(const TrainConfig& c) {
   if (c.network.kind == "ao" && c.network.max_action <= 0)
     throw ConfigError("network.max_action", "must be > 0 with network.kind = ao (mean = max_action·tanh), got " +
                                                 format_number(c.network.max_action));
+  if (c.train.algorithm != "ppo" && c.regulariser.kind.starts_with("lipsnet"))
+    throw ConfigError("regulariser.kind", "sac, td3 and ddpg take none, sapps or caps, got " + toml_quote(c.regulariser.kind));
+  if (c.train.algorithm != "ddpg" && c.offpolicy.exploration_noise == "ou" && c.train.algorithm != "ppo")
+    throw ConfigError("offpolicy.exploration_noise", "ou is for ddpg only, got train.algorithm = " + c.train.algorithm);
+  if (c.offpolicy.sac_log_std_min >= c.offpolicy.sac_log_std_max)
+    throw ConfigError("offpolicy.sac_log_std_min", "must be < offpolicy.sac_log_std_max");
   if (c.regulariser.kind.starts_with("lipsnet") && c.network.kind != "ao")
     throw ConfigError("regulariser.kind", "lipsnet_g and lipsnet_l need network.kind = ao (LipsNet sits on its combiner), got " +
                                               toml_quote(c.network.kind));

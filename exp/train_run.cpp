@@ -18,6 +18,7 @@
 #include "envs/frame_stack.hpp"
 #include "exp/train_config_io.hpp"
 #include "exp/train_envs.hpp"
+#include "rl/offpolicy.hpp"
 #include "rl/smoothness.hpp"
 
 namespace sapps {
@@ -132,6 +133,48 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
   return r;
 }
 
+OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed) {
+  const TrainConfig::OffPolicy& o = c.offpolicy;
+  OffPolicyRun r;
+  r.hidden.assign(size_t(o.hidden_layers), o.hidden);
+  r.activation = o.activation;
+  r.actor_lr = o.actor_lr;
+  r.critic_lr = o.critic_lr;
+  r.gamma = o.gamma;
+  r.tau = o.tau;
+  r.batch_size = o.batch_size;
+  r.buffer_size = o.buffer_size;
+  r.learning_starts = o.learning_starts;
+  r.train_frequency = o.train_frequency;
+  r.gradient_steps = o.gradient_steps;
+  r.exploration_noise = o.exploration_noise;
+  r.exploration_sigma = o.exploration_sigma;
+  r.ou_theta = o.ou_theta;
+  r.ou_reset_on_episode_end = o.ou_reset_on_episode_end;
+  r.policy_delay = o.policy_delay;
+  r.target_noise = o.target_noise;
+  r.target_noise_clip = o.target_noise_clip;
+  r.sac_autotune = o.sac_autotune;
+  r.sac_alpha_init = o.sac_alpha_init;
+  r.sac_alpha_lr = o.sac_alpha_lr;
+  r.sac_target_entropy = o.sac_target_entropy_auto ? std::numeric_limits<double>::quiet_NaN() : o.sac_target_entropy;
+  r.sac_alpha_floor = o.sac_alpha_floor;
+  r.sac_log_std_min = o.sac_log_std_min;
+  r.sac_log_std_max = o.sac_log_std_max;
+  r.regulariser = c.regulariser;
+  r.sapps = c.sapps;
+  r.caps = c.caps;
+  r.stack = c.env.kind == "ao" ? c.env.stack : 0;
+  r.frame_obs_dim = c.env.kind == "ao" ? c.ao.detector.pixels * c.ao.detector.pixels : 0;
+  r.total_steps = c.train.total_steps;
+  r.steps_per_epoch = c.train.steps_per_epoch;
+  r.checkpoint_every_epochs = c.train.checkpoint_every_epochs;
+  r.eval_every_epochs = c.eval.every_epochs;
+  r.seed = seed;
+  r.config_toml = train_config_to_toml(c);
+  return r;
+}
+
 EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes) {
   const int n = episodes > 0 ? episodes : c.eval.episodes;
   const uint64_t ts = test_seed(c, seed);
@@ -211,6 +254,9 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   run.resume = resume && have_checkpoint;
   if (!resume && have_checkpoint)
     throw InputError(out_dir + " already holds a run (checkpoint.pt); use --resume to continue it or another --out");
+  if (run.resume && c.train.algorithm != "ppo")
+    throw InputError("--resume: " + c.train.algorithm + " runs cannot be resumed exactly (their replay buffer is not "
+                     "checkpointed); start a new run in another --out");
   if (run.resume) {
     // The stored configuration must be the one asked for: a resumed run is the same run.
     const std::string stored = LoadedPolicy::stored_config(out_dir + "/checkpoint.pt");
@@ -253,7 +299,16 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     progress << buf << std::flush;
   };
   Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p); };
-  const TrainSummary s = train_ppo(run, envs, evaluate, sink, show);
+  TrainSummary s;
+  if (c.train.algorithm == "ppo") {
+    s = train_ppo(run, envs, evaluate, sink, show);
+  } else {
+    OffPolicyRun off = make_offpolicy_run(c, seed);
+    off.out_dir = out_dir;
+    if (c.train.algorithm == "sac") s = train_sac(off, envs, evaluate, sink, show);
+    if (c.train.algorithm == "td3") s = train_td3(off, envs, evaluate, sink, show);
+    if (c.train.algorithm == "ddpg") s = train_ddpg(off, envs, evaluate, sink, show);
+  }
   if (tty) progress << "\n";
   nlohmann::json out = {{"test_coupling_mean", eval_json(s.last_eval)["coupling_mean"]},
                         {"test_action_fluctuation", eval_json(s.last_eval)["action_fluctuation"]},
@@ -285,7 +340,13 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   PpoRun run = make_ppo_run(c, seed);
   // The env's spaces decide the dimensions.
   const std::unique_ptr<Env> probe = TrainEnvs(c).make(0, seed);
-  auto policy = LoadedPolicy::load(checkpoint, probe->observation_space().size(), probe->action_space().size(), run);
+  const int S = probe->observation_space().size(), A = probe->action_space().size();
+  std::unique_ptr<PolicyView> policy;
+  if (c.train.algorithm == "ppo") {
+    policy = LoadedPolicy::load(checkpoint, S, A, run);
+  } else {
+    policy = load_offpolicy_policy(checkpoint, S, A, make_offpolicy_run(c, seed));
+  }
   const EvalResult r = evaluate_policy(c, seed, *policy, episodes);
   nlohmann::json j = eval_json(r);
   if (c.env.kind == "ao") j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];

@@ -17,6 +17,9 @@ namespace sapps {
 
 // The PPO settings of a config.
 PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed);
+// The [offpolicy] section (and the regulariser, run length, seed) as rl/offpolicy.hpp's run.
+struct OffPolicyRun;
+OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed);
 
 // Trains; writes out_dir/{config.toml, metrics.csv, metrics.jsonl, checkpoint.pt, replay.bin}.
 // Returns the summary: test_coupling_mean, test_action_fluctuation, test_return, test_sm, steps,

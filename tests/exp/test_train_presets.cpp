@@ -43,6 +43,8 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
       expected.push_back(std::string("ao/") + folder + "/" + name);
   for (const char* task : {"ant", "halfcheetah", "reacher", "swimmer", "walker2d"})
     for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("mujoco/") + task + "/" + name);
+  for (const char* name : {"ddpg", "sac", "sac_sapps", "td3", "td3_sapps"})
+    expected.push_back(std::string("offpolicy/halfcheetah/") + name);
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
@@ -58,8 +60,16 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
     TrainConfig c;
     ASSERT_NO_THROW(c = load(name));
     EXPECT_NO_THROW(validate_train_config(c));
-    // The file name is its regulariser; LipsNet runs add no CAPS / SAPPS term (one kind per run).
+    // The file name is its regulariser (offpolicy/: algorithm[_regulariser]); LipsNet runs add no
+    // CAPS / SAPPS term (one kind per run).
     const std::string file = name.substr(name.rfind('/') + 1);
+    if (name.rfind("offpolicy/", 0) == 0) {
+      const auto bar = file.find('_');
+      EXPECT_EQ(c.train.algorithm, file.substr(0, bar));
+      EXPECT_EQ(c.regulariser.kind, bar == std::string::npos ? "none" : file.substr(bar + 1));
+      continue;
+    }
+    EXPECT_EQ(c.train.algorithm, "ppo");
     EXPECT_EQ(c.regulariser.kind, file == "ppo" ? "none" : file);
     EXPECT_TRUE(c.lipsnet.apply_k_regulariser);  // the fix is on by default
     EXPECT_EQ(c.sapps.epsilon, "half_normal");
@@ -236,8 +246,8 @@ TEST(TrainPresets, MandatoryKeysExist) {
   for (const char* key : {"train.total_steps", "train.threads", "train.learner_threads", "train.envs", "eval.episodes", "env.preset", "env.stack",
                           "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One entry per member: env 3, network 6, ppo 16, regulariser 1, sapps 5, caps 4, lipsnet 6, train 6, eval 3.
-  EXPECT_EQ(keys.size(), 50u);
+  // One entry per member: env 3, offpolicy 27, network 6, ppo 16, regulariser 1, sapps 5, caps 4, lipsnet 6, train 7, eval 3.
+  EXPECT_EQ(keys.size(), 78u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

@@ -160,4 +160,21 @@ TEST(TrainCli, MujocoPresetTrainsAndEvaluates) {
   EXPECT_FALSE(ev.last.contains("flat_coupling_mean"));
 }
 
+// An off-policy preset end to end, shortened: train, eval of its checkpoint, no --resume.
+TEST(TrainCli, OffPolicyPresetTrainsAndEvaluates) {
+  const std::string a = fresh_dir("td3_a");
+  const std::string args =
+      " --config offpolicy/halfcheetah/td3_sapps --set mujoco.max_episode_steps=50 --set train.steps_per_epoch=300"
+      " --set train.total_steps=600 --set offpolicy.learning_starts=200 --set offpolicy.batch_size=32"
+      " --set offpolicy.hidden=32 --set eval.episodes=2 --seed 4 --out ";
+  const auto r = run_cli("train" + args + a);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(records(a).size(), 3u);  // epochs 0..2
+  EXPECT_EQ(r.last["steps"].get<int64_t>(), 600);
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 4");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["return_mean"].get<double>(), r.last["test_return"].get<double>());
+  EXPECT_EQ(run_cli("train" + args + a + " --resume").code, 2);  // no exact resume for off-policy runs
+}
+
 }  // namespace
