@@ -1,4 +1,5 @@
 #include "rl/offpolicy_common.hpp"
+#include "rl/torch_util.hpp"
 
 #include <c10/core/InferenceMode.h>
 #include <dlfcn.h>
@@ -32,29 +33,9 @@ torch::Tensor float_tensor(const std::vector<float>& v, int64_t rows, int64_t co
   return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32).clone();
 }
 
-torch::Tensor bytes_tensor(const std::string& s) {
-  torch::Tensor t = torch::empty({int64_t(s.size())}, torch::kUInt8);
-  std::copy(s.begin(), s.end(), t.data_ptr<uint8_t>());
-  return t;
-}
-
-std::string read_bytes(const torch::Tensor& t) {
-  const torch::Tensor c = t.contiguous();
-  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), size_t(c.numel()));
-}
-
 }  // namespace
 
-void set_offpolicy_threads() {
-  static auto* openblas = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  at::set_num_threads(1);
-  try {
-    at::set_num_interop_threads(1);
-  } catch (const c10::Error&) {
-    // Already set (by PPO or an earlier run in this process): it can be set only once.
-  }
-  if (openblas) openblas(1);
-}
+void set_offpolicy_threads() { use_blas_threads(1); }
 
 // ---- networks ----
 

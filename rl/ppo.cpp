@@ -26,6 +26,7 @@
 #include "rl/gae.hpp"
 #include "rl/networks.hpp"
 #include "rl/regularisers.hpp"
+#include "rl/torch_util.hpp"
 #include "rl/running_mean_std.hpp"
 
 namespace sapps {
@@ -64,23 +65,6 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
   return l;
 }
 
-// Threads of the matrix products. Debian's libtorch calls BLAS through libblas.so.3: with OpenBLAS
-// behind it (libopenblas0-pthread, installed by scripts/install-deps.sh; the reference BLAS is ~20x
-// slower) its thread count is set here. Torch's own intra-op pool stays at one thread: with two, its
-// spinning OpenMP workers took the second core from OpenBLAS's (a SAPPS gradient step 18.1 ms with
-// two BLAS threads, 23.0 ms with two torch threads, 21.4 ms with one of each; bench_learner).
-void use_blas_threads(int n) {
-  static int current = 0;
-  static auto* openblas = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  if (current == 0) {
-    at::set_num_threads(1);
-    at::set_num_interop_threads(1);
-  }
-  if (n == current) return;
-  if (openblas) openblas(n);
-  current = n;
-}
-
 void set_torch_threads() { use_blas_threads(1); }
 
 // Adam with LipsNet's K in its own parameter group (its own learning rate).
@@ -107,15 +91,6 @@ torch::Tensor f64s(const std::vector<double>& v) {
 std::vector<double> read_f64s(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous().to(torch::kFloat64);
   return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
-}
-torch::Tensor bytes_tensor(const std::string& s) {
-  torch::Tensor t = torch::empty({int64_t(s.size())}, torch::kUInt8);
-  std::copy(s.begin(), s.end(), t.data_ptr<uint8_t>());
-  return t;
-}
-std::string read_bytes(const torch::Tensor& t) {
-  const torch::Tensor c = t.contiguous();
-  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), size_t(c.numel()));
 }
 torch::Tensor rng_tensor(const Rng& rng) {
   const Rng::State s = rng.state();

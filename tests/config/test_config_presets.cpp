@@ -17,6 +17,8 @@
 #include "envs/ao_config.hpp"
 #include "envs/ao_config_io.hpp"
 
+#include "tests/support/generated_doc.hpp"
+
 namespace sapps {
 namespace {
 
@@ -261,16 +263,7 @@ TEST(ConfigRoundTrip, PresetsAndAwkwardValues) {
 }
 
 TEST(ConfigDocs, DocsFileIsTheGeneratedReference) {
-  const std::string path = std::filesystem::path(kConfigDir).parent_path().string() + "/docs/config.md";
-  const std::string generated = ao_config_reference_markdown();
-  const char* regenerate = std::getenv("SAPPS_REGENERATE_DOCS");
-  if (regenerate && std::string(regenerate) == "1") {
-    std::ofstream(path) << generated;
-    GTEST_SKIP() << "rewrote " << path;
-  }
-  EXPECT_TRUE(read_file(path) == generated)
-      << path << " differs from ao_config_reference_markdown(); regenerate it with\n"
-      << "  SAPPS_REGENERATE_DOCS=1 <build>/tests/test_config --gtest_filter=ConfigDocs.*";
+  test::expect_generated_doc("docs/config.md", ao_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_config --gtest_filter=ConfigDocs.*");
 }
 
 TEST(ConfigDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {

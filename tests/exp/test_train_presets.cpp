@@ -18,19 +18,14 @@
 #include "envs/mujoco_config_io.hpp"
 #include "exp/train_config_io.hpp"
 
+#include "tests/support/generated_doc.hpp"
+
 namespace sapps {
 namespace {
 
 const std::string kConfigDir = SAPPS_CONFIG_DIR;
 
 std::string write_temp(const std::string& text) { return testing_util::write_temp_config(text); }
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 TrainConfig load(const std::string& name, const std::vector<std::string>& overrides = {}) {
   return load_train_config(name, overrides, kConfigDir);
@@ -366,16 +361,7 @@ TEST(TrainRoundTrip, PresetsAndAwkwardValues) {
 }
 
 TEST(TrainDocs, DocsFileIsTheGeneratedReference) {
-  const std::string path = std::filesystem::path(kConfigDir).parent_path().string() + "/docs/train-config.md";
-  const std::string generated = train_config_reference_markdown();
-  const char* regenerate = std::getenv("SAPPS_REGENERATE_DOCS");
-  if (regenerate && std::string(regenerate) == "1") {
-    std::ofstream(path) << generated;
-    GTEST_SKIP() << "rewrote " << path;
-  }
-  EXPECT_TRUE(read_file(path) == generated)
-      << path << " differs from train_config_reference_markdown(); regenerate it with\n"
-      << "  SAPPS_REGENERATE_DOCS=1 <build>/tests/test_exp --gtest_filter=TrainDocs.*";
+  test::expect_generated_doc("docs/train-config.md", train_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_exp --gtest_filter=TrainDocs.*");
 }
 
 TEST(TrainDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {

@@ -13,6 +13,8 @@
 #include "envs/mujoco_config_io.hpp"
 #include "tests/mujoco/mujoco_test_util.hpp"
 
+#include "tests/support/generated_doc.hpp"
+
 namespace sapps {
 namespace {
 
@@ -75,19 +77,7 @@ TEST(MujocoConfig, TomlRoundTrips) {
 }
 
 TEST(MujocoConfigDocs, DocsFileIsTheGeneratedReference) {
-  const std::string path = std::filesystem::path(kConfigDir).parent_path().string() + "/docs/mujoco-config.md";
-  const std::string generated = mujoco_config_reference_markdown();
-  const char* regenerate = std::getenv("SAPPS_REGENERATE_DOCS");
-  if (regenerate && std::string(regenerate) == "1") {
-    std::ofstream(path) << generated;
-    GTEST_SKIP() << "rewrote " << path;
-  }
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  EXPECT_TRUE(ss.str() == generated) << path << " differs; regenerate it with\n"
-                                     << "  SAPPS_REGENERATE_DOCS=1 <build>/tests/test_mujoco --gtest_filter=MujocoConfigDocs.*";
-  EXPECT_NE(generated.find("| `mujoco.healthy_z_max` | float |"), std::string::npos);
+  test::expect_generated_doc("docs/mujoco-config.md", mujoco_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_mujoco --gtest_filter=MujocoConfigDocs.*");
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 #include "core/error.hpp"
 #include "envs/quadcopter_config_io.hpp"
 
+#include "tests/support/generated_doc.hpp"
+
 namespace sapps {
 namespace {
 
@@ -50,18 +52,7 @@ TEST(QuadcopterConfig, TomlRoundTrips) {
 }
 
 TEST(QuadcopterConfigDocs, DocsFileIsTheGeneratedReference) {
-  const std::string path = std::filesystem::path(kConfigDir).parent_path().string() + "/docs/quadcopter-config.md";
-  const std::string generated = quadcopter_config_reference_markdown();
-  const char* regenerate = std::getenv("SAPPS_REGENERATE_DOCS");
-  if (regenerate && std::string(regenerate) == "1") {
-    std::ofstream(path) << generated;
-    GTEST_SKIP() << "rewrote " << path;
-  }
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  EXPECT_TRUE(ss.str() == generated) << path << " differs; regenerate it with\n"
-                                     << "  SAPPS_REGENERATE_DOCS=1 <build>/tests/test_quadcopter --gtest_filter=QuadcopterConfigDocs.*";
+  test::expect_generated_doc("docs/quadcopter-config.md", quadcopter_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_quadcopter --gtest_filter=QuadcopterConfigDocs.*");
 }
 
 }  // namespace

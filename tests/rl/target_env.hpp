@@ -1,12 +1,17 @@
 #pragma once
 // A 1-D target-reaching task for the PPO tests: the agent sees (target − x) and moves x by 0.2·a,
 // a ∈ [−1, 1]; reward −|target − x| per step; 20-step episodes (truncated). From x = 0 with the
-// target uniform in [−1, 1], an optimal policy scores about −2.3, a zero action −10, a random one ~−10.
+// target uniform in [−1, 1], going straight to the target at full speed scores about −0.5, a zero
+// action −10, a random one ~−10.
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <vector>
 
 #include "core/rng.hpp"
 #include "envs/env.hpp"
+#include "envs/vector_env.hpp"
+#include "rl/ppo.hpp"
 
 namespace sapps::test {
 
@@ -44,5 +49,32 @@ class TargetEnv : public Env {
   double target_ = 0, x_ = 0;
   int t_ = 0;
 };
+
+// n target envs on one thread.
+inline VectorEnv target_envs(int n) {
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<TargetEnv>(i));
+  return VectorEnv(std::move(envs), 1);
+}
+
+// Deterministic test episodes on 20 envs of their own, seeded apart from training (777).
+inline EvalResult evaluate_target(PolicyView& p) {
+  VectorEnv envs = target_envs(20);
+  std::vector<double> obs, act;
+  std::vector<Info> infos;
+  envs.reset(777, obs, infos);
+  VectorStep vs;
+  double total = 0;
+  for (int t = 0; t < 20; ++t) {
+    p.mean_actions(obs, 20, act);
+    envs.step(act, vs);
+    for (double r : vs.rewards) total += r;
+    obs = vs.obs;
+  }
+  EvalResult r;
+  r.return_mean = total / 20;
+  r.episodes = 20;
+  return r;
+}
 
 }  // namespace sapps::test

@@ -11,31 +11,8 @@
 namespace sapps {
 namespace {
 
-VectorEnv target_envs(int n) {
-  std::vector<std::unique_ptr<Env>> envs;
-  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<test::TargetEnv>(i));
-  return VectorEnv(std::move(envs), 1);
-}
-
-// Deterministic test episodes on their own envs, seeded apart from training.
-EvalResult evaluate_target(PolicyView& p) {
-  VectorEnv envs = target_envs(20);
-  std::vector<double> obs, act;
-  std::vector<Info> infos;
-  envs.reset(777, obs, infos);
-  VectorStep vs;
-  double total = 0;
-  for (int t = 0; t < 20; ++t) {
-    p.mean_actions(obs, 20, act);
-    envs.step(act, vs);
-    for (double r : vs.rewards) total += r;
-    obs = vs.obs;
-  }
-  EvalResult r;
-  r.return_mean = total / 20;
-  r.episodes = 20;
-  return r;
-}
+using test::evaluate_target;
+using test::target_envs;
 
 PpoRun small_run(uint64_t seed) {
   PpoRun r;

@@ -1,0 +1,45 @@
+#pragma once
+// Small LibTorch helpers shared by the algorithms (rl/ppo.cpp, rl/offpolicy_common.cpp): the thread
+// set-up, and bytes in and out of checkpoint archives. Included by rl/*.cpp only.
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <string>
+
+namespace sapps {
+
+// Threads of the matrix products. Debian's libtorch calls BLAS through libblas.so.3: with OpenBLAS
+// behind it (libopenblas0-pthread, installed by scripts/install-deps.sh; the reference BLAS is ~20x
+// slower) its thread count is set here. Torch's own intra-op pool stays at one thread: with two, its
+// spinning OpenMP workers took the second core from OpenBLAS's (a SAPPS gradient step 18.1 ms with
+// two BLAS threads, 23.0 ms with two torch threads, 21.4 ms with one of each; bench_learner).
+inline void use_blas_threads(int n) {
+  static int current = 0;
+  static auto* openblas = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (current == 0) {
+    at::set_num_threads(1);
+    try {
+      at::set_num_interop_threads(1);
+    } catch (const c10::Error&) {
+      // Already set in this process (it can be set only once).
+    }
+  }
+  if (n == current) return;
+  if (openblas) openblas(n);
+  current = n;
+}
+
+inline torch::Tensor bytes_tensor(const std::string& s) {
+  torch::Tensor t = torch::empty({int64_t(s.size())}, torch::kUInt8);
+  std::copy(s.begin(), s.end(), t.data_ptr<uint8_t>());
+  return t;
+}
+
+inline std::string read_bytes(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous();
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), size_t(c.numel()));
+}
+
+}  // namespace sapps
