@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -34,13 +35,19 @@ struct Run {
   uint64_t seed = 0;
 };
 
-using ExperimentKey = std::tuple<std::string, double, double>;  // mode, velocity, r0
+// AO: mode, velocity, r0. Other envs: their name (and the algorithm when not PPO), velocity and r0 -1.
+using ExperimentKey = std::tuple<std::string, double, double>;
 
 ExperimentKey experiment_of(const TrainConfig& c) {
+  if (c.env.kind == "mujoco") {
+    const std::string algo = c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm;
+    return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
+  }
   return {c.ao.atmosphere.mode, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
 }
 
 std::string experiment_label(const ExperimentKey& k) {
+  if (std::get<1>(k) < 0) return std::get<0>(k);
   char buf[160];
   std::snprintf(buf, sizeof buf, "%s v=%g m/s r0=%g m", std::get<0>(k).c_str(), std::get<1>(k), std::get<2>(k));
   return buf;
@@ -179,10 +186,13 @@ MeanStd mean_std(const std::vector<double>& v) {
   return s;
 }
 
-std::string method_label(const std::string& kind) {
-  if (kind == "none") return "PPO";
-  if (kind == "sapps") return "PPO+SAPPS";
-  if (kind == "caps") return "PPO+CAPS";
+// PPO+SAPPS, LipsNet-G, ...; off-policy runs: SAC, TD3+SAPPS, ...
+std::string method_label(const std::string& kind, const std::string& algorithm) {
+  std::string base;
+  for (char ch : algorithm) base += char(std::toupper(static_cast<unsigned char>(ch)));
+  if (kind == "none") return base;
+  if (kind == "sapps") return base + "+SAPPS";
+  if (kind == "caps") return base + "+CAPS";
   if (kind == "lipsnet_g") return "LipsNet-G";
   if (kind == "lipsnet_l") return "LipsNet-L";
   return kind;
@@ -240,7 +250,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     for (const auto& [method, members] : methods) {
       ReportRow row = row_for(key);
       row.kind = method.second;
-      row.method = method_label(row.kind);
+      row.method = method_label(row.kind, members.front()->config.train.algorithm);
       row.n = int(members.size());
       std::vector<ReportMetrics> m;
       std::vector<double> wall;

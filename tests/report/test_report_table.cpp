@@ -260,3 +260,30 @@ TEST(Report, MeanStd) {
 }
 
 }  // namespace
+
+namespace {
+
+// MuJoCo runs: the experiment is the task (and the algorithm when not PPO); no classical references.
+TEST(Report, MujocoRunsAreGroupedByTaskWithoutReferences) {
+  const std::string root = sapps::test::fresh_dir("mj");
+  const double nan = std::nan("");
+  sapps::test::write_run(root + "/hc/ppo/s0", "mujoco/halfcheetah/ppo", {nan, 2, 1500, 0.25, 1000000, 200, 0});
+  sapps::test::write_run(root + "/hc/ppo/s1", "mujoco/halfcheetah/ppo", {nan, 4, 1700, 0.75, 1000000, 210, 1});
+  sapps::test::write_run(root + "/hc/sac/s0", "offpolicy/halfcheetah/sac", {nan, 1, 3000, 0.5, 1000000, 900, 0});
+  ReportOptions options;
+  options.references = {"flat"};
+  options.evaluate = [](const TrainConfig&, uint64_t, const std::string&, int) -> ReportMetrics {
+    ADD_FAILURE() << "no AO controller runs on a MuJoCo experiment";
+    return {};
+  };
+  const ReportTable t = build_report({root}, options, SAPPS_CONFIG_DIR);
+  ASSERT_EQ(t.groups.size(), 2u);
+  const ReportRow& ppo = find_row(t.groups, "mujoco halfcheetah", "PPO");
+  EXPECT_EQ(ppo.n, 2);
+  EXPECT_EQ(ppo.return_mean.mean, 1600.0);
+  EXPECT_EQ(ppo.sm.mean, 0.5);
+  EXPECT_EQ(find_row(t.groups, "mujoco halfcheetah sac", "SAC").n, 1);
+  EXPECT_TRUE(t.references.empty());
+}
+
+}  // namespace
