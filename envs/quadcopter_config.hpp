@@ -4,7 +4,7 @@
 // a vertical-velocity action clipped to ±0.2 m/s, 10 Hz, 100-step episodes, reward −|z − 1|, and a
 // uniform ±1 cm random walk on the altitude itself. The `realistic` section (off by default) adds
 // what the hardware has and the thesis simulation has not: a first-order velocity response, an
-// actuation delay, the radio latency and Gaussian sensor noise. Keys are "section.name".
+// actuation delay, the radio latency and Gaussian sensor noise. Config keys: docs/quadcopter-config.md.
 #include <string>
 
 namespace sapps {
@@ -47,7 +47,7 @@ struct QuadcopterConfig {
 };
 
 // Throws ConfigError naming the first out-of-range key (envs/quadcopter_config_io.cpp: the registry's
-// ranges, then realistic.radio_latency < sim.dt).
+// ranges, then quadcopter.radio_latency < quadcopter.dt).
 void validate(const QuadcopterConfig& c);
 
 }  // namespace sapps

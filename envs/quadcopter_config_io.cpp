@@ -10,8 +10,12 @@ namespace {
 
 using namespace limits;
 
-#define KEY(section, member, ...) \
-  config_key<QuadcopterConfig>(SAPPS_CONFIG_KEY(QuadcopterConfig, section, member), __VA_ARGS__)
+// One [quadcopter] section (so that a training config can hold it beside its own sections); the
+// key is the member's name, or the name given (realistic.sensor_sigma → quadcopter.realistic_sensor_sigma).
+#define KEY_AS(name, section, member, ...)                                                                   \
+  config_key<QuadcopterConfig>("quadcopter." name, [](QuadcopterConfig& c) -> auto& { return c.section.member; }, \
+                               __VA_ARGS__)
+#define KEY(section, member, ...) KEY_AS(#member, section, member, __VA_ARGS__)
 
 std::vector<ConfigKey<QuadcopterConfig>> quadcopter_keys() {
   return {
@@ -23,19 +27,20 @@ std::vector<ConfigKey<QuadcopterConfig>> quadcopter_keys() {
       KEY(task, floor_height, any_or_infinite(), "", "m; z <- max(z, floor) before the process noise (-inf: no floor)"),
       KEY(task, initial_height, any_value(), "", "m; z0 = initial + U(−spread, spread)"),
       KEY(task, initial_height_spread, closed(0, 100), "", "m"),
-      KEY(action, bound, open_closed(0, 100), "", "m/s; the action Box is [−bound, bound]"),
-      KEY(action, out_of_range, {}, "clip|error", "actions outside the Box: clip (the reference) or an InputError naming the index"),
+      KEY_AS("action_bound", action, bound, open_closed(0, 100), "", "m/s; the action Box is [−bound, bound]"),
+      KEY_AS("action_out_of_range", action, out_of_range, {}, "clip|error", "actions outside the Box: clip (the reference) or an InputError naming the index"),
       KEY(noise, process_spread, closed(0, 100), "", "m; z <- z + U(−spread, spread) every step (a random walk of the state)"),
-      KEY(noise, sensor_sigma, closed(0, 100), "", "m; Gaussian noise on the observed z only (0 = the reference)"),
-      KEY(realistic, enabled, {}, "", "first-order velocity response, actuation delay, radio latency and sensor noise (not in the thesis simulation)"),
+      KEY_AS("sensor_sigma", noise, sensor_sigma, closed(0, 100), "", "m; Gaussian noise on the observed z only (0 = the reference)"),
+      KEY_AS("realistic", realistic, enabled, {}, "", "first-order velocity response, actuation delay, radio latency and sensor noise (not in the thesis simulation)"),
       KEY(realistic, velocity_time_constant, closed(0, 100), "", "s; v' = (u − v)/τ (0 = instant)"),
       KEY(realistic, delay_steps, closed(0, 1000), "", "whole control periods of actuation delay"),
-      KEY(realistic, radio_latency, closed(0, 10), "", "s; one-way radio latency (Crazyradio PA ≈ 4 ms), < sim.dt"),
-      KEY(realistic, sensor_sigma, closed(0, 100), "", "m; replaces noise.sensor_sigma when enabled"),
+      KEY(realistic, radio_latency, closed(0, 10), "", "s; one-way radio latency (Crazyradio PA ≈ 4 ms), < quadcopter.dt"),
+      KEY_AS("realistic_sensor_sigma", realistic, sensor_sigma, closed(0, 100), "", "m; replaces quadcopter.sensor_sigma when quadcopter.realistic"),
   };
 }
 
 #undef KEY
+#undef KEY_AS
 
 }  // namespace
 
@@ -47,7 +52,7 @@ const ConfigRegistry<QuadcopterConfig>& quadcopter_config_registry() {
 void validate(const QuadcopterConfig& c) {
   quadcopter_config_registry().check_ranges(c);
   if (!(c.realistic.radio_latency < c.sim.dt))
-    throw ConfigError("realistic.radio_latency", "must be in [0, sim.dt) = [0, " +
+    throw ConfigError("quadcopter.radio_latency", "must be in [0, quadcopter.dt) = [0, " +
                                                      config_detail::format_number(c.sim.dt) + "), got " +
                                                      config_detail::format_number(c.realistic.radio_latency));
 }
@@ -80,7 +85,8 @@ std::string quadcopter_config_reference_markdown() {
          "The hover task of shared/spec/rl-reference.md §7.2 (observation [z, v_prev], a vertical-velocity action, "
          "reward −|z − target|). A configuration is a preset (`quadcopter/hover`: the thesis simulation; "
          "`quadcopter/hover_realistic`: with the hardware's lag, delay, latency and sensor noise) or any `.toml` "
-         "file, then overrides `section.name=value`. Cross-key check: `realistic.radio_latency` < `sim.dt`.\n";
+         "file, then overrides `quadcopter.name=value`. Cross-key check: `quadcopter.radio_latency` < `quadcopter.dt`. "
+         "A training configuration with `env.kind = quadcopter` holds the same `[quadcopter]` section.\n";
   out << quadcopter_config_registry().reference_tables(QuadcopterConfig{});
   return out.str();
 }

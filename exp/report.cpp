@@ -39,10 +39,9 @@ struct Run {
 using ExperimentKey = std::tuple<std::string, double, double>;
 
 ExperimentKey experiment_of(const TrainConfig& c) {
-  if (c.env.kind == "mujoco") {
-    const std::string algo = c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm;
-    return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
-  }
+  const std::string algo = c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm;
+  if (c.env.kind == "mujoco") return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
+  if (c.env.kind == "quadcopter") return {std::string("quadcopter") + (c.quadcopter.realistic.enabled ? " realistic" : "") + algo, -1.0, -1.0};
   return {c.ao.atmosphere.mode, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
 }
 

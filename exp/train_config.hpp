@@ -7,18 +7,20 @@
 
 #include "envs/ao_config.hpp"
 #include "envs/mujoco_config.hpp"
+#include "envs/quadcopter_config.hpp"
 #include "rl/ppo_config.hpp"
 
 namespace sapps {
 
 struct TrainConfig {
   struct Env {
-    std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task
+    std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task; quadcopter: the hover task
     std::string preset = "thesis";    // ao: the preset the [sim], [atmosphere], ... sections of this file override
     int stack = 7;                    // ao: frame stack k of observations and actions (spec §4.1)
   } env;
   AoConfig ao;                        // env.kind = ao: the env's own keys (sections sim, atmosphere, dm, ...)
   MujocoConfig mujoco;                // env.kind = mujoco: the [mujoco] section
+  QuadcopterConfig quadcopter;        // env.kind = quadcopter: the [quadcopter] section
   NetworkConfig network;
   PpoConfig ppo;
   RegulariserConfig regulariser;

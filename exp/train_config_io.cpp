@@ -12,6 +12,7 @@
 #include "core/error.hpp"
 #include "envs/ao_config_io.hpp"
 #include "envs/mujoco_config_io.hpp"
+#include "envs/quadcopter_config_io.hpp"
 
 namespace sapps {
 namespace {
@@ -29,7 +30,7 @@ using config_detail::toml_quote;
 std::vector<ConfigKey<TrainConfig>> train_keys() {
   return {
     // [env]
-    KEY(env, kind, {}, "ao|mujoco", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md)"),
+    KEY(env, kind, {}, "ao|mujoco|quadcopter", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md); quadcopter: the hover task (the [quadcopter] section, docs/quadcopter-config.md)"),
     KEY(env, preset, {}, "", "ao: the AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
     KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (spec §4.1)"),
 
@@ -143,6 +144,7 @@ const ConfigRegistry<TrainConfig>& file_registry() {
     ConfigRegistry<TrainConfig> r(train_keys());
     r.add_nested(ao_config_registry(), [](TrainConfig& c) -> AoConfig& { return c.ao; });
     r.add_nested(mujoco_config_registry(), [](TrainConfig& c) -> MujocoConfig& { return c.mujoco; });
+    r.add_nested(quadcopter_config_registry(), [](TrainConfig& c) -> QuadcopterConfig& { return c.quadcopter; });
     return r;
   }();
   return registry;
@@ -222,7 +224,7 @@ TrainConfig load_train_config(const std::string& name_or_file, const std::vector
   if (scratch.env.kind == "ao") {
     require_ao_preset(scratch.env.preset, config_dir);
     c.ao = load_ao_config(scratch.env.preset, {}, config_dir);
-  } else {
+  } else if (scratch.env.kind == "mujoco") {
     c.mujoco = mujoco_defaults(scratch.mujoco.task);
   }
   if (!file.empty()) file_registry().apply_file(c, file);
@@ -240,9 +242,11 @@ void validate_train_config(const TrainConfig& c) {
   if (c.env.kind == "ao") {
     validate_ao_config(c.ao);
   } else {
-    validate_mujoco_config(c.mujoco);
+    if (c.env.kind == "mujoco") validate_mujoco_config(c.mujoco);
+    if (c.env.kind == "quadcopter") validate(c.quadcopter);
     if (c.train.algorithm == "ppo" && c.network.kind == "ao")
-      throw ConfigError("network.kind", "must be mlp with env.kind = mujoco (the ao network reads a frame-stacked AO state)");
+      throw ConfigError("network.kind", "must be mlp with env.kind = " + c.env.kind +
+                                            " (the ao network reads a frame-stacked AO state)");
   }
 
   // Cross-key checks: what the collector, the trainer and the networks need.
@@ -277,7 +281,10 @@ void validate_train_config(const TrainConfig& c) {
 // The env's sections follow TrainConfig's: the AO env's or the MuJoCo task's, whichever env.kind names.
 std::string train_config_to_toml(const TrainConfig& c) {
   return "# Training configuration, every key (written by sapps::train_config_to_toml).\n" + own_registry().to_toml(c) +
-         "\n" + (c.env.kind == "ao" ? ao_config_to_toml(c.ao) : mujoco_config_to_toml(c.mujoco));
+         "\n" +
+         (c.env.kind == "ao"       ? ao_config_to_toml(c.ao)
+          : c.env.kind == "mujoco" ? mujoco_config_to_toml(c.mujoco)
+                                   : quadcopter_config_to_toml(c.quadcopter));
 }
 
 std::string train_config_reference_markdown() {
@@ -290,7 +297,8 @@ std::string train_config_reference_markdown() {
          "`section.name=value` applied in order. Besides the sections below, a file may hold any section of the "
          "AO environment (`[sim]`, `[atmosphere]`, `[dm]`, ...: `docs/config.md`), and an override may name any "
          "AO key (`atmosphere.velocity=500`). With `env.kind = mujoco` the env is a MuJoCo task instead: the file's "
-         "`[mujoco]` section (`docs/mujoco-config.md`), starting from the task's Gymnasium v4 defaults.\n\n"
+         "`[mujoco]` section (`docs/mujoco-config.md`), starting from the task's Gymnasium v4 defaults; with "
+         "`env.kind = quadcopter` the hover task's `[quadcopter]` section (`docs/quadcopter-config.md`).\n\n"
          "Order: the defaults below (those of `TrainConfig` in `exp/train_config.hpp` and `rl/ppo_config.hpp`); "
          "the AO environment loaded from `env.preset` (taken from the last `env.preset=` override, else from the "
          "file), or the MuJoCo task's defaults; every other key of the file; the overrides; then the checks. Unknown keys, wrong types, values "

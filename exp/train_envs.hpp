@@ -1,6 +1,7 @@
 #pragma once
 // The envs of a training configuration, whatever env.kind names: the WSL-AO env behind a frame stack
-// (one AoSystem shared by all of them) or a MuJoCo task (one compiled model shared by all of them).
+// (one AoSystem shared by all of them), a MuJoCo task (one compiled model shared by all of them) or the
+// quadcopter hover task.
 // The expensive part is built once, at construction; make() is cheap.
 #include <cstdint>
 #include <memory>

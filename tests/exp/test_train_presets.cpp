@@ -40,6 +40,7 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
     for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("mujoco/") + task + "/" + name);
   for (const char* name : {"ddpg", "sac", "sac_sapps", "td3", "td3_sapps"})
     expected.push_back(std::string("offpolicy/halfcheetah/") + name);
+  for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("quadcopter/") + name);
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
@@ -129,6 +130,33 @@ TEST(TrainPresets, MujocoPresetsAreTheReferencesTable) {
   EXPECT_NE(toml.find("[mujoco]"), std::string::npos);
   EXPECT_EQ(toml.find("[atmosphere]"), std::string::npos);
   EXPECT_THROW(load("mujoco/walker2d/sapps", {"network.kind=ao"}), ConfigError);
+}
+
+// configs/quadcopter/{ppo,sapps,caps}: Table 4.5 (spec §5.4) as sapps's PPO can run it.
+TEST(TrainPresets, QuadcopterPresetsAreTable45) {
+  for (const char* m : {"ppo", "sapps", "caps"}) {
+    SCOPED_TRACE(m);
+    const TrainConfig c = load(std::string("quadcopter/") + m);
+    EXPECT_EQ(c.env.kind, "quadcopter");
+    EXPECT_EQ(c.quadcopter.action.bound, 0.2);
+    EXPECT_EQ(c.quadcopter.sim.max_steps, 100);
+    EXPECT_EQ(c.network.hidden, 64);
+    EXPECT_EQ(c.network.activation, "relu");
+    EXPECT_EQ(c.ppo.lr, 5e-4);
+    EXPECT_EQ(c.ppo.gamma, 1.0);
+    EXPECT_EQ(c.ppo.batch_size, 1000);
+    EXPECT_EQ(c.ppo.steps_per_collect, 1000);
+    EXPECT_EQ(c.train.envs, 10);
+    EXPECT_EQ(c.ppo.repeat_per_collect, 10);
+    EXPECT_EQ(c.sapps.lambda, 5e-3);
+    EXPECT_EQ(c.sapps.c_hm, 1.0);
+    EXPECT_EQ(c.caps.lambda_t, 5e-3);
+    EXPECT_EQ(c.caps.lambda_s, 1e-4);
+    EXPECT_EQ(c.caps.sigma, 0.01);
+  }
+  const std::string toml = train_config_to_toml(load("quadcopter/sapps"));
+  EXPECT_NE(toml.find("[quadcopter]"), std::string::npos);
+  EXPECT_EQ(toml.find("[atmosphere]"), std::string::npos);
 }
 
 // Within a folder the files differ only in regulariser.kind, so switching it by --set keeps the case's values.

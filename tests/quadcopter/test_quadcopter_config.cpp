@@ -35,16 +35,16 @@ TEST(QuadcopterConfig, PresetsLoad) {
 }
 
 TEST(QuadcopterConfig, BadValuesNameTheKey) {
-  EXPECT_NE(error_of({"sim.dt=0"}).find("sim.dt | "), std::string::npos);
-  EXPECT_NE(error_of({"action.out_of_range=wrap"}).find("one of clip|error"), std::string::npos);
-  EXPECT_NE(error_of({"realistic.radio_latency=0.2"}).find("must be in [0, sim.dt)"), std::string::npos);
-  EXPECT_NE(error_of({"task.target_hieght=1"}).find("did you mean task.target_height?"), std::string::npos);
+  EXPECT_NE(error_of({"quadcopter.dt=0"}).find("quadcopter.dt | "), std::string::npos);
+  EXPECT_NE(error_of({"quadcopter.action_out_of_range=wrap"}).find("one of clip|error"), std::string::npos);
+  EXPECT_NE(error_of({"quadcopter.radio_latency=0.2"}).find("must be in [0, quadcopter.dt)"), std::string::npos);
+  EXPECT_NE(error_of({"quadcopter.target_hieght=1"}).find("did you mean quadcopter.target_height?"), std::string::npos);
   EXPECT_NE(error_of({}, "quadcopter/nope").find("no such quadcopter preset"), std::string::npos);
 }
 
 TEST(QuadcopterConfig, TomlRoundTrips) {
   const QuadcopterConfig c =
-      load_quadcopter_config("quadcopter/hover_realistic", {"task.floor_height=-inf", "sim.seed=77"}, kConfigDir);
+      load_quadcopter_config("quadcopter/hover_realistic", {"quadcopter.floor_height=-inf", "quadcopter.seed=77"}, kConfigDir);
   const std::string path = (std::filesystem::temp_directory_path() / "sapps_quad_roundtrip.toml").string();
   std::ofstream(path) << quadcopter_config_to_toml(c);
   EXPECT_TRUE(quadcopter_config_registry().differences(c, load_quadcopter_config(path, {}, kConfigDir)).empty());

@@ -185,7 +185,7 @@ TEST(QuadcopterEnv, BadConfigNamesTheKey) {
     QuadcopterEnv env(c);
     FAIL() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.key(), "realistic.radio_latency");
+    EXPECT_EQ(e.key(), "quadcopter.radio_latency");
   }
   c = QuadcopterConfig{};
   c.action.out_of_range = "wrap";

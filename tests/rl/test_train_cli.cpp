@@ -177,4 +177,17 @@ TEST(TrainCli, OffPolicyPresetTrainsAndEvaluates) {
   EXPECT_EQ(run_cli("train" + args + a + " --resume").code, 2);  // no exact resume for off-policy runs
 }
 
+// The quadcopter preset end to end, shortened: train, eval of its checkpoint, the [quadcopter] section stored.
+TEST(TrainCli, QuadcopterPresetTrainsAndEvaluates) {
+  const std::string a = fresh_dir("quad_a");
+  const auto r = run_cli("train --config quadcopter/sapps --set train.total_steps=20000 --seed 2 --out " + a);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(records(a).size(), 3u);  // epochs 0..2
+  EXPECT_TRUE(r.last["test_return"].is_number());
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 2");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["return_mean"].get<double>(), r.last["test_return"].get<double>());
+  EXPECT_EQ(run_cli("train --config quadcopter/sapps --set quadcopter.dt=0 --out " + fresh_dir("quad_b")).code, 2);
+}
+
 }  // namespace
