@@ -193,8 +193,11 @@ void PlantLink::write_line(const std::string& line, double timeout_s) {
       throw PlantError("write failed: " + errno_text(errno) + " (the plant hung up)");
     }
     pollfd p{write_fd_, POLLOUT, 0};
-    if (::poll(&p, 1, ms_left(deadline)) == 0)
+    if (::poll(&p, 1, ms_left(deadline)) == 0) {
+      // Part of a line may be in the pipe: nothing more can be framed on it, not even a stop.
+      if (done > 0) up_ = false;
       throw PlantError("write blocked for " + seconds_text(timeout_s) + " (the plant does not read)");
+    }
   }
 }
 
@@ -234,7 +237,9 @@ std::string PlantLink::exit_status(double wait_s) {
   const auto deadline = deadline_after(wait_s);
   while (!reaped_) {
     const pid_t r = waitpid(pid_, &wait_status_, WNOHANG);
-    if (r == pid_ || r < 0) {
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) return "not waitable (" + errno_text(errno) + ")";
+    if (r == pid_) {
       reaped_ = true;
       break;
     }

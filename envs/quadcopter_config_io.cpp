@@ -19,7 +19,7 @@ using namespace limits;
 
 std::vector<ConfigKey<QuadcopterConfig>> quadcopter_keys() {
   return {
-      KEY(sim, seed, closed(0, 9e18), "", "base seed; env i uses random streams 2i (dynamics) and 2i+1 (sensor)"),
+      KEY(sim, seed, closed(0, 9e18), "", "base seed; env i uses random streams 2i (dynamics) and 2i+1 (sensor); a training run replaces it by its --seed"),
       KEY(sim, dt, open_closed(0, 10), "", "s per step (10 Hz: 0.1, the reference's lag_factor as the Euler step)"),
       KEY(sim, max_steps, closed(1, 100'000'000), "", "steps per episode (truncation)"),
       KEY(task, target_height, any_value(), "", "m; reward = −|z − target|"),

@@ -35,14 +35,15 @@ struct Run {
   uint64_t seed = 0;
 };
 
-// AO: mode, velocity, r0. Other envs: their name (and the algorithm when not PPO), velocity and r0 -1.
+// AO: mode (and the algorithm when not PPO), velocity, r0. Other envs: their name (and the algorithm),
+// velocity and r0 -1. So PPO+SAPPS and SAC+SAPPS never share a row.
 using ExperimentKey = std::tuple<std::string, double, double>;
 
 ExperimentKey experiment_of(const TrainConfig& c) {
   const std::string algo = c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm;
   if (c.env.kind == "mujoco") return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
   if (c.env.kind == "quadcopter") return {std::string("quadcopter") + (c.quadcopter.realistic.enabled ? " realistic" : "") + algo, -1.0, -1.0};
-  return {c.ao.atmosphere.mode, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
+  return {c.ao.atmosphere.mode + algo, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
 }
 
 std::string experiment_label(const ExperimentKey& k) {

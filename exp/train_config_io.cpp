@@ -101,7 +101,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(offpolicy, exploration_sigma, closed(0, 10), "", "exploration noise σ, a fraction of the action half-range"),
     KEY(offpolicy, ou_theta, closed(0, 1), "", "OU mean reversion θ"),
     KEY(offpolicy, ou_reset_on_episode_end, {}, "", "reset the OU process at episode ends (false: the thesis's old DDPG)"),
-    KEY(offpolicy, policy_delay, closed(1, 1000), "", "td3 (and sac's actor): critic updates per actor and target update"),
+    KEY(offpolicy, policy_delay, closed(1, 1000), "", "td3 only: critic updates per actor and target update (sac updates its actor at every step)"),
     KEY(offpolicy, target_noise, closed(0, 10), "", "td3 target policy smoothing σ (fraction of the action half-range)"),
     KEY(offpolicy, target_noise_clip, closed(0, 10), "", "td3 target noise clip (fraction of the action half-range)"),
     KEY(offpolicy, sac_autotune, {}, "", "sac: learn the temperature α"),

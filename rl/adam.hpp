@@ -24,6 +24,8 @@ class Adam {
   explicit Adam(std::vector<Group> groups) : groups_(std::move(groups)) {
     for (const Group& g : groups_)
       for (const torch::Tensor& p : g.params) {
+        // The fused pass walks each tensor as one flat float array.
+        TORCH_CHECK(p.is_contiguous() && p.scalar_type() == torch::kFloat32, "Adam: parameters must be contiguous float32");
         m_.push_back(torch::zeros_like(p));
         v_.push_back(torch::zeros_like(p));
       }
@@ -45,7 +47,10 @@ class Adam {
     double sum_sq = 0;
     for (const Group& g : groups_)
       for (const torch::Tensor& p : g.params)
-        if (p.grad().defined()) sum_sq += adam_sum_of_squares(p.grad().data_ptr<float>(), size_t(p.numel()));
+        if (p.grad().defined()) {
+          TORCH_CHECK(p.grad().is_contiguous(), "Adam: gradients must be contiguous");
+          sum_sq += adam_sum_of_squares(p.grad().data_ptr<float>(), size_t(p.numel()));
+        }
     const double norm = std::sqrt(sum_sq);
     AdamStep a;
     a.step = ++step_;

@@ -2,7 +2,6 @@
 #include "rl/torch_util.hpp"
 
 #include <c10/core/InferenceMode.h>
-#include <dlfcn.h>
 
 #include <chrono>
 #include <filesystem>

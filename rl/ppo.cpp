@@ -231,7 +231,12 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     in.read("model", m);
     model->load(m);
     in.read("optimiser", o);
-    optimiser->load(o);
+    try {
+      optimiser->load(o);
+    } catch (const c10::Error&) {
+      throw FileError(ckpt_path + ": " + "its optimiser state is not this version's (checkpoints from before the fused "
+                                 "Adam of 2026-12-14 cannot be resumed; sapps eval still reads them)");
+    }
     steps = read_i64(in, "steps");
     updates = read_i64(in, "updates");
     if (P.lr_decay) set_learning_rates(*optimiser, run, updates, collects_total);
