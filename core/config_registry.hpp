@@ -70,8 +70,9 @@ ConfigValue parse_text(const ConfigKeyInfo& k, const std::string& text, const st
 std::pair<std::string, std::string> split_assignment(const std::string& assignment, const std::string& where);
 [[noreturn]] void throw_unknown_key(const std::vector<const ConfigKeyInfo*>& keys, const std::string& key,
                                     const std::string& where);
-// Every `section.name = value` of a TOML file, in file order, as (key, value, where-of-value,
-// where-of-key); structural errors (a bare key, a nested table, an array) are thrown here.
+// Every `section.name = value` of a TOML file, sorted by section and name (toml++ keeps a table
+// sorted), as (key, value, where-of-value, where-of-key); structural errors (a bare key, a nested
+// table, an array) are thrown here.
 struct FileEntry {
   std::string key;
   ConfigValue value;
@@ -191,7 +192,8 @@ class ConfigRegistry {
     k.set(c, config_detail::check(k.info, config_detail::parse_text(k.info, text, where), where));
   }
 
-  // Every key of a TOML file, in file order (all must be registry keys).
+  // Every key of a TOML file (all must be registry keys). Each is checked on its own, so their order
+  // (sorted, not as written) changes only which of several bad keys is reported first.
   void apply_file(Config& c, const std::string& file) const {
     for (const auto& e : config_detail::read_toml_file(file, infos())) {
       const ConfigKey<Config>& k = require(e.key, e.key_where);
