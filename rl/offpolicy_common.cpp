@@ -157,28 +157,18 @@ torch::Tensor actor_regulariser(const OffPolicyRun& run, Rng& rng, const torch::
                                 const std::function<torch::Tensor(const torch::Tensor&)>& det) {
   const std::string& kind = run.regulariser.kind;
   if (kind == "none") return torch::zeros({});
-  const int64_t B = s.size(0), S = s.size(1);
+  const int64_t B = s.size(0);
   if (kind == "sapps") {
     // μ(s) and μ(s′) in one pass.
     const torch::Tensor mu_all = det(torch::cat({s, s2}));
     const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
     const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
-    const bool constant = run.sapps.epsilon == "constant";
-    std::vector<float> e1(B), e2(B);
-    for (int64_t k = 0; k < B; ++k) {
-      e1[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
-      e2[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
-    }
-    return sapps_term(mu_all.narrow(0, 0, B), mu_all.narrow(0, B, B), d, float_tensor(e1, B, 1).squeeze(1),
-                      float_tensor(e2, B, 1).squeeze(1), run.sapps.lambda, run.sapps.c_hm);
+    const auto [e1, e2] = sapps_epsilons(run.sapps, B, rng);
+    return sapps_term(mu_all.narrow(0, 0, B), mu_all.narrow(0, B, B), d, e1, e2, run.sapps.lambda, run.sapps.c_hm);
   }
   if (kind == "caps") {
-    // s̄ ~ N(s, σ²) on the observation frames only (AO) or on the whole state.
-    const int64_t noisy = (run.caps.noise_on == "observations" && run.stack > 0) ? run.stack * run.frame_obs_dim : S;
-    std::vector<float> noise(size_t(B * S), 0.0f);
-    for (int64_t k = 0; k < B; ++k)
-      for (int64_t j = 0; j < noisy; ++j) noise[size_t(k * S + j)] = float(run.caps.sigma * rng.normal());
-    const torch::Tensor mu_all = det(torch::cat({s, s2, s + float_tensor(noise, B, S)}));
+    const torch::Tensor s_bar = caps_perturbed_states(s, run.caps, run.stack, run.frame_obs_dim, rng);
+    const torch::Tensor mu_all = det(torch::cat({s, s2, s_bar}));
     return caps_term(mu_all.narrow(0, 0, B), mu_all.narrow(0, B, B), mu_all.narrow(0, 2 * B, B), run.caps.lambda_t,
                      run.caps.lambda_s);
   }

@@ -453,14 +453,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
         torch::Tensor s2, s_bar;
         if (sapps || caps) s2 = next_states.index_select(0, idx);
-        if (caps) {
-          // s̄ ~ N(s, σ²) on the observation frames only (the reference AO) or on the whole state.
-          const int noisy = (run.caps.noise_on == "observations" && run.stack > 0) ? run.stack * run.frame_obs_dim : S;
-          std::vector<float> noise(size_t(len) * S, 0.0f);
-          for (int k = 0; k < len; ++k)
-            for (int j = 0; j < noisy; ++j) noise[size_t(k) * S + j] = float(run.caps.sigma * rng.normal());
-          s_bar = s + torch::from_blob(noise.data(), {len, S}).clone();
-        }
+        if (caps) s_bar = caps_perturbed_states(s, run.caps, run.stack, run.frame_obs_dim, rng);
         const torch::Tensor mu_all = model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar}) : s);
         const torch::Tensor mu = mu_all.narrow(0, 0, len);
         torch::Tensor k_now;
@@ -490,14 +483,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           if (sapps) {
             const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
             const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
-            std::vector<float> e1(len), e2(len);
-            for (int k = 0; k < len; ++k) {
-              const bool constant = run.sapps.epsilon == "constant";
-              e1[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
-              e2[k] = float(run.sapps.eta * (constant ? 1.0 : std::fabs(rng.normal())));
-            }
-            reg = sapps_term(mu, mu_next, d, torch::from_blob(e1.data(), {len}).clone(),
-                             torch::from_blob(e2.data(), {len}).clone(), run.sapps.lambda, run.sapps.c_hm);
+            const auto [e1, e2] = sapps_epsilons(run.sapps, len, rng);
+            reg = sapps_term(mu, mu_next, d, e1, e2, run.sapps.lambda, run.sapps.c_hm);
           } else {
             reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * len, len), run.caps.lambda_t, run.caps.lambda_s);
           }

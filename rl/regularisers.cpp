@@ -1,5 +1,7 @@
 #include "rl/regularisers.hpp"
 
+#include <cmath>
+
 namespace sapps {
 
 torch::Tensor safe_row_norm(const torch::Tensor& x) {
@@ -30,5 +32,27 @@ torch::Tensor caps_term(const torch::Tensor& mu, const torch::Tensor& mu_next, c
 }
 
 torch::Tensor lipsnet_k_term(const torch::Tensor& k, double lambda) { return lambda * (k * k).mean(); }
+
+std::pair<torch::Tensor, torch::Tensor> sapps_epsilons(const SappsConfig& c, int64_t B, Rng& rng) {
+  const bool constant = c.epsilon == "constant";
+  torch::Tensor e1 = torch::empty({B}, torch::kFloat32), e2 = torch::empty({B}, torch::kFloat32);
+  float* p1 = e1.data_ptr<float>();
+  float* p2 = e2.data_ptr<float>();
+  for (int64_t k = 0; k < B; ++k) {
+    p1[k] = float(c.eta * (constant ? 1.0 : std::fabs(rng.normal())));
+    p2[k] = float(c.eta * (constant ? 1.0 : std::fabs(rng.normal())));
+  }
+  return {e1, e2};
+}
+
+torch::Tensor caps_perturbed_states(const torch::Tensor& s, const CapsConfig& c, int stack, int frame_obs_dim, Rng& rng) {
+  const int64_t B = s.size(0), S = s.size(1);
+  const int64_t noisy = (c.noise_on == "observations" && stack > 0) ? int64_t(stack) * frame_obs_dim : S;
+  torch::Tensor noise = torch::zeros({B, S}, torch::kFloat32);
+  float* p = noise.data_ptr<float>();
+  for (int64_t k = 0; k < B; ++k)
+    for (int64_t j = 0; j < noisy; ++j) p[k * S + j] = float(c.sigma * rng.normal());
+  return s + noise;
+}
 
 }  // namespace sapps

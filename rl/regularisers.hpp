@@ -1,7 +1,13 @@
 #pragma once
-// The smoothness terms PPO adds to every minibatch loss (LibTorch; included only by rl/*.cpp).
+// The smoothness terms PPO and the off-policy actors add to their losses, and the random draws they
+// need (LibTorch; included only by rl/*.cpp).
 // Each is a plain function of tensors, so tests can check values and gradients by hand.
 #include <torch/torch.h>
+
+#include <utility>
+
+#include "core/rng.hpp"
+#include "rl/ppo_config.hpp"
 
 namespace sapps {
 
@@ -21,6 +27,14 @@ torch::Tensor sapps_term(const torch::Tensor& mu, const torch::Tensor& mu_next, 
 // CAPS: mean_i(λ_T ‖μ(s'_i) − μ(s_i)‖ + λ_S ‖μ(s_i) − μ(s̄_i)‖).
 torch::Tensor caps_term(const torch::Tensor& mu, const torch::Tensor& mu_next, const torch::Tensor& mu_perturbed,
                         double lambda_t, double lambda_s);
+
+// SAPPS's ε1, ε2 for B pairs: η·|N(0, 1)| drawn pair by pair (ε1_k, then ε2_k), or η itself with
+// epsilon = constant.
+std::pair<torch::Tensor, torch::Tensor> sapps_epsilons(const SappsConfig& c, int64_t B, Rng& rng);
+
+// CAPS's s̄ ~ N(s, σ²): noise on the stacked observation frames of each row (noise_on = observations
+// with stack > 0, the reference AO) or on the whole state, drawn row by row.
+torch::Tensor caps_perturbed_states(const torch::Tensor& s, const CapsConfig& c, int stack, int frame_obs_dim, Rng& rng);
 
 // LipsNet's regulariser λ·mean(K²).
 torch::Tensor lipsnet_k_term(const torch::Tensor& k, double lambda);
