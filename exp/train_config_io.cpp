@@ -44,9 +44,11 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
 
     // [ppo]
     KEY(ppo, lr, open_closed(0, 1), "", "Adam learning rate"),
+    KEY(ppo, value_lr, closed(0, 1), "", "the critic's own Adam learning rate (a parameter group of its own); 0 = ppo.lr for both"),
     KEY(ppo, lr_decay, {}, "", "linear decay of the learning rate to 0 over the run, stepped once per collect"),
     KEY(ppo, gamma, closed(0, 1), "", "discount γ"),
     KEY(ppo, gae_lambda, closed(0, 1), "", "GAE λ"),
+    KEY(ppo, bootstrap_truncated, {}, "", "an episode cut by its time limit bootstraps from V(s′); false: the return stops there, as at a terminal state (the reference quadcopter PPO)"),
     KEY(ppo, clip, open(0, 1), "", "policy ratio clip ε, also the value clip"),
     KEY(ppo, value_clip, {}, "", "clip the value update to ±ε around the old value"),
     KEY(ppo, norm_adv, {}, "", "per-minibatch advantage normalisation"),

@@ -67,20 +67,46 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
 
 void set_torch_threads() { use_blas_threads(1); }
 
-// Adam with LipsNet's K in its own parameter group (its own learning rate).
-std::unique_ptr<Adam> make_optimiser(ActorCritic& model, const PpoRun& run) {
-  std::vector<Adam::Group> groups;
-  groups.push_back({model->other_parameters(), run.ppo.lr});
+// Adam groups: the policy (and, without ppo.value_lr, the critic), LipsNet's K at its own learning
+// rate, and the critic at ppo.value_lr when that is set (the reference QC's separate value Adam).
+struct OptimiserGroups {
+  int k = -1, value = -1;  // group indices; -1 = not a group of their own
+};
+
+bool is_one_of(const torch::Tensor& p, const std::vector<torch::Tensor>& set) {
+  for (const auto& q : set)
+    if (p.is_same(q)) return true;
+  return false;
+}
+
+std::unique_ptr<Adam> make_optimiser(ActorCritic& model, const PpoRun& run, OptimiserGroups& ids) {
+  std::vector<torch::Tensor> critic;
+  if (run.ppo.value_lr > 0) {
+    critic = model->critic->parameters();
+    for (const auto& p : model->v->parameters()) critic.push_back(p);
+  }
+  std::vector<Adam::Group> groups(1);
+  groups[0].lr = run.ppo.lr;
+  for (const auto& p : model->other_parameters())
+    if (!is_one_of(p, critic)) groups[0].params.push_back(p);
   const auto ks = model->k_parameters();
-  if (!ks.empty()) groups.push_back({ks, run.lipsnet.lr_k});
+  if (!ks.empty()) {
+    ids.k = int(groups.size());
+    groups.push_back({ks, run.lipsnet.lr_k});
+  }
+  if (!critic.empty()) {
+    ids.value = int(groups.size());
+    groups.push_back({critic, run.ppo.value_lr});
+  }
   return std::make_unique<Adam>(std::move(groups));
 }
 
 // Linear decay to zero over the run (ppo.lr_decay), after `updates` of `total` collects.
-void set_learning_rates(Adam& opt, const PpoRun& run, int64_t updates, int64_t total) {
+void set_learning_rates(Adam& opt, const PpoRun& run, const OptimiserGroups& ids, int64_t updates, int64_t total) {
   const double scale = std::max(0.0, 1.0 - double(updates) / double(total));
   opt.set_lr(0, run.ppo.lr * scale);
-  if (opt.groups() > 1) opt.set_lr(1, run.lipsnet.lr_k * scale);
+  if (ids.k >= 0) opt.set_lr(size_t(ids.k), run.lipsnet.lr_k * scale);
+  if (ids.value >= 0) opt.set_lr(size_t(ids.value), run.ppo.value_lr * scale);
 }
 
 // ---- checkpoint helpers ----
@@ -201,7 +227,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   const std::vector<double>& high = envs.action_space().high;
 
   auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout, A);
-  auto optimiser = make_optimiser(model, run);
+  OptimiserGroups groups;
+  auto optimiser = make_optimiser(model, run, groups);
   ModelPolicy policy(model);
   Rng rng(run.seed, 0x9907);  // sampling, minibatch order, regulariser noise
   RunningMeanStd ret_rms;
@@ -239,7 +266,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     }
     steps = read_i64(in, "steps");
     updates = read_i64(in, "updates");
-    if (P.lr_decay) set_learning_rates(*optimiser, run, updates, collects_total);
+    if (P.lr_decay) set_learning_rates(*optimiser, run, groups, updates, collects_total);
     epoch = int(read_i64(in, "epoch"));
     const int64_t replay_bytes = read_i64(in, "replay_bytes");
     // A fresh tensor per key: InputArchive::read copies into a defined tensor (and its dtype).
@@ -418,7 +445,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         for (int t = 0; t < T; ++t) {
           const int idx = t * N + i;
           rr[t] = r_buf[idx], vv[t] = float(v[idx] * scale), vn[t] = float(v2[idx] * scale);
-          te[t] = term_buf[idx], tr[t] = trunc_buf[idx];
+          // Without bootstrap_truncated a time limit ends the return like a terminal state (the QC reference).
+          te[t] = term_buf[idx] || (!P.bootstrap_truncated && trunc_buf[idx]), tr[t] = trunc_buf[idx];
         }
         compute_gae(rr.data(), vv.data(), vn.data(), te.data(), tr.data(), T, P.gamma, P.gae_lambda, aa.data(),
                     re.data());
@@ -506,7 +534,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       }
     }
     ++updates;
-    if (P.lr_decay) set_learning_rates(*optimiser, run, updates, collects_total);
+    if (P.lr_decay) set_learning_rates(*optimiser, run, groups, updates, collects_total);
 
     // ---- epoch bookkeeping ----
     use_blas_threads(1);

@@ -19,9 +19,11 @@ struct NetworkConfig {
 // PPO (spec §5.1). Gradient steps per collect = repeat_per_collect × minibatches.
 struct PpoConfig {
   double lr = 1e-6;
+  double value_lr = 0;                // the critic's own Adam learning rate; 0 = lr (one group, the reference AO/MJ)
   bool lr_decay = false;              // linear decay to 0 over the run, stepped once per collect
   double gamma = 0.95;
   double gae_lambda = 0.95;
+  bool bootstrap_truncated = true;    // a time-limit end bootstraps from V(s′); false: it ends the return (QC reference)
   double clip = 0.05;                 // policy ratio clip ε, also the value clip
   bool value_clip = true;
   bool norm_adv = true;               // per-minibatch advantage normalisation

@@ -190,4 +190,16 @@ TEST(TrainCli, QuadcopterPresetTrainsAndEvaluates) {
   EXPECT_EQ(run_cli("train --config quadcopter/sapps --set quadcopter.dt=0 --out " + fresh_dir("quad_b")).code, 2);
 }
 
+// The quadcopter preset with the reference's settings learns to climb to 1 m and hold: hovering at the
+// start height scores about −90, the best climb-and-hold about −21.
+TEST(TrainCli, QuadcopterPpoLearnsToHover) {
+  const std::string a = fresh_dir("quad_learn");
+  const auto r = run_cli("train --config quadcopter/ppo --set train.total_steps=200000 --seed 0 --out " + a);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto recs = records(a);
+  ASSERT_EQ(recs.size(), 21u);
+  EXPECT_LT(recs.front()["test_return"].get<double>(), -80.0);
+  EXPECT_GT(r.last["test_return"].get<double>(), -30.0) << "PPO did not learn to hover in 200k steps";
+}
+
 }  // namespace
