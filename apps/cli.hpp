@@ -35,6 +35,7 @@ void add_bench_commands(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_train_commands(CLI::App& app);
+void add_pipeline_command(CLI::App& app);
 void add_report_command(CLI::App& app);
 
 }  // namespace sapps::cli

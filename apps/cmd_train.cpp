@@ -19,6 +19,7 @@ void add_train_commands(CLI::App& app) {
     long long seed = 0;
     std::string out;
     bool resume = false;
+    std::string init_from;
   };
   auto o = std::make_shared<TrainOptions>();
   auto* cmd = app.add_subcommand("train", "train a policy (PPO with SAPPS, CAPS or LipsNet) from a training config");
@@ -29,11 +30,13 @@ void add_train_commands(CLI::App& app) {
   cmd->add_option("--out", o->out, "output folder: config.toml, metrics.csv/.jsonl, checkpoint.pt, result.json")
       ->required();
   cmd->add_flag("--resume", o->resume, "continue the run in --out from its checkpoint");
+  cmd->add_option("--init-from", o->init_from,
+                  "start from another run's checkpoint.pt: its networks, Adam state and return statistics (PPO)");
   cmd->callback([o] {
     if (o->seed < 0) throw ConfigError("--seed", "must be >= 0");
     const TrainConfig c = load_train_config(o->config, o->sets, config_dir());
     const bool tty = ::isatty(STDERR_FILENO);
-    print_json(run_training(c, uint64_t(o->seed), o->out, o->resume, std::cerr, tty));
+    print_json(run_training(c, uint64_t(o->seed), o->out, o->resume, std::cerr, tty, o->init_from));
   });
 
   struct EvalOptions {

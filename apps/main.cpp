@@ -5,6 +5,7 @@
 
 #include "apps/cli.hpp"
 #include "core/error.hpp"
+#include "envs/plant_link.hpp"
 
 int main(int argc, char** argv) {
   using namespace sapps;
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   cli::add_render_command(app);
   cli::add_demo_command(app);
   cli::add_train_commands(app);
+  cli::add_pipeline_command(app);
   cli::add_report_command(app);
   try {
     app.parse(argc, argv);
@@ -38,6 +40,11 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}});
     return cli::kExitBadInput;
+  } catch (const PlantError& e) {
+    // The plant was commanded to a safe stop (the message says whether it acknowledged).
+    std::cerr << "error: plant: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}, {"plant", true}});
+    return cli::kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}});

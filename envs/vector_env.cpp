@@ -1,8 +1,10 @@
 #include "envs/vector_env.hpp"
 
 #include <algorithm>
+#include <exception>
 
 #include "core/error.hpp"
+#include "envs/plant_link.hpp"
 
 namespace sapps {
 
@@ -16,22 +18,45 @@ VectorEnv::VectorEnv(std::vector<std::unique_ptr<Env>> envs, int num_threads)
       throw InputError("vector env: all envs must have the same spaces");
 }
 
+namespace {
+
+// The first env's error, with its index, as the type it was thrown with (a plant failure stays a
+// PlantError, a bad file a FileError, ...).
+void rethrow_first(const std::vector<std::exception_ptr>& errors) {
+  for (size_t i = 0; i < errors.size(); ++i) {
+    if (!errors[i]) continue;
+    const std::string at = "env " + std::to_string(i) + ": ";
+    try {
+      std::rethrow_exception(errors[i]);
+    } catch (const PlantError& e) {
+      throw PlantError(at + e.what());
+    } catch (const InputError& e) {
+      throw InputError(at + e.what());
+    } catch (const FileError& e) {
+      throw FileError(at + e.what());
+    } catch (const std::exception& e) {
+      throw Error(at + e.what());
+    }
+  }
+}
+
+}  // namespace
+
 void VectorEnv::reset(std::optional<uint64_t> seed, std::vector<double>& obs, std::vector<Info>& infos) {
   const int n = size();
   obs.assign(size_t(n) * obs_dim_, 0.0);
   infos.assign(n, Info());
-  std::vector<std::string> errors(n);
+  std::vector<std::exception_ptr> errors(n);
   pool_.parallel_for(n, [&](int i) {
     try {
       std::vector<double> o;
       envs_[i]->reset(seed, o, infos[i]);
       std::copy(o.begin(), o.end(), obs.begin() + size_t(i) * obs_dim_);
-    } catch (const std::exception& e) {
-      errors[i] = e.what();
+    } catch (...) {
+      errors[i] = std::current_exception();
     }
   });
-  for (int i = 0; i < n; ++i)
-    if (!errors[i].empty()) throw Error("env " + std::to_string(i) + ": " + errors[i]);
+  rethrow_first(errors);
 }
 
 void VectorEnv::step(const std::vector<double>& actions, VectorStep& out) {
@@ -54,7 +79,7 @@ void VectorEnv::step(const std::vector<double>& actions, VectorStep& out) {
   out.truncated.assign(n, 0);
   out.final_obs.assign(n, {});
   out.infos.resize(n);
-  std::vector<std::string> errors(n);
+  std::vector<std::exception_ptr> errors(n);
   pool_.parallel_for(n, [&](int i) {
     try {
       thread_local Transition t;
@@ -70,12 +95,11 @@ void VectorEnv::step(const std::vector<double>& actions, VectorStep& out) {
         envs_[i]->reset(std::nullopt, t.obs, reset_info);
       }
       std::copy(t.obs.begin(), t.obs.end(), out.obs.begin() + size_t(i) * obs_dim_);
-    } catch (const std::exception& e) {
-      errors[i] = e.what();
+    } catch (...) {
+      errors[i] = std::current_exception();
     }
   });
-  for (int i = 0; i < n; ++i)
-    if (!errors[i].empty()) throw Error("env " + std::to_string(i) + ": " + errors[i]);
+  rethrow_first(errors);
 }
 
 }  // namespace sapps

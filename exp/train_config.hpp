@@ -14,13 +14,26 @@ namespace sapps {
 
 struct TrainConfig {
   struct Env {
-    std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task; quadcopter: the hover task
+    std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task; quadcopter: the hover task;
+                                      // plant: an external plant over the plant protocol (docs/plant-protocol.md)
     std::string preset = "thesis";    // ao: the preset the [sim], [atmosphere], ... sections of this file override
     int stack = 7;                    // ao: frame stack k of observations and actions (spec §4.1)
   } env;
   AoConfig ao;                        // env.kind = ao: the env's own keys (sections sim, atmosphere, dm, ...)
   MujocoConfig mujoco;                // env.kind = mujoco: the [mujoco] section
   QuadcopterConfig quadcopter;        // env.kind = quadcopter: the [quadcopter] section
+  // env.kind = plant: where the plant is (a command sapps starts, or a TCP address) and how long each
+  // reply may take. The plant announces its spaces; it is one env, and test episodes fly one by one.
+  struct Plant {
+    std::string command;              // argv split at spaces; "{tools}" = sapps's tools/ folder; "" = TCP
+    std::string host = "127.0.0.1";
+    int port = 0;                     // TCP port when command is ""
+    double connect_timeout = 10.0;    // s
+    double hello_timeout = 10.0;      // s, the handshake (a bridge may be opening its radio)
+    double reset_timeout = 30.0;      // s, a hardware reset takes off (≈ 4 s in the thesis)
+    double step_timeout = 1.0;        // s, a 10 Hz plant answers after ≈ 0.1 s
+    double stop_timeout = 10.0;       // s, the stop is acknowledged after landing (≈ 3 s)
+  } plant;
   NetworkConfig network;
   PpoConfig ppo;
   RegulariserConfig regulariser;

@@ -30,9 +30,19 @@ using config_detail::toml_quote;
 std::vector<ConfigKey<TrainConfig>> train_keys() {
   return {
     // [env]
-    KEY(env, kind, {}, "ao|mujoco|quadcopter", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md); quadcopter: the hover task (the [quadcopter] section, docs/quadcopter-config.md)"),
+    KEY(env, kind, {}, "ao|mujoco|quadcopter|plant", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md); quadcopter: the hover task (the [quadcopter] section, docs/quadcopter-config.md); plant: an external plant over the plant protocol (the [plant] section, docs/plant-protocol.md)"),
     KEY(env, preset, {}, "", "ao: the AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
     KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (spec §4.1)"),
+
+    // [plant]
+    KEY(plant, command, {}, "", "env.kind = plant: the plant to start, its argv split at spaces ({tools} = sapps's tools/ folder), e.g. \"/usr/bin/python3 {tools}/plant_bridge.py --backend crazyflie\"; empty: connect to plant.host:plant.port"),
+    KEY(plant, host, {}, "", "TCP host of a plant that listens (plant.command empty)"),
+    KEY(plant, port, closed(0, 65535), "", "TCP port of a plant that listens; 0 with plant.command empty is an error"),
+    KEY(plant, connect_timeout, open_closed(0, 3600), "", "seconds to connect over TCP"),
+    KEY(plant, hello_timeout, open_closed(0, 3600), "", "seconds for the handshake's reply"),
+    KEY(plant, reset_timeout, open_closed(0, 3600), "", "seconds for a reset's reply (hardware takes off)"),
+    KEY(plant, step_timeout, open_closed(0, 3600), "", "seconds for a step's reply; later is a failure and a safe stop"),
+    KEY(plant, stop_timeout, open_closed(0, 3600), "", "seconds for the safe stop's acknowledgement (after landing)"),
 
     // [network]
     KEY(network, kind, {}, "ao|mlp", "ao: observation and action encoders + combiner (spec §4.2); mlp: [H, H] (spec §4.3)"),
@@ -231,6 +241,8 @@ TrainConfig load_train_config(const std::string& name_or_file, const std::vector
   }
   if (!file.empty()) file_registry().apply_file(c, file);
   for (const std::string& o : overrides) apply_train_override(c, o);
+  const std::string tools = (std::filesystem::path(config_dir) / ".." / "tools").lexically_normal().string();
+  for (size_t at; (at = c.plant.command.find("{tools}")) != std::string::npos;) c.plant.command.replace(at, 7, tools);
   validate_train_config(c);
   return c;
 }
@@ -246,6 +258,12 @@ void validate_train_config(const TrainConfig& c) {
   } else {
     if (c.env.kind == "mujoco") validate_mujoco_config(c.mujoco);
     if (c.env.kind == "quadcopter") validate(c.quadcopter);
+    if (c.env.kind == "plant") {
+      if (c.train.envs != 1)
+        throw ConfigError("train.envs", "must be 1 with env.kind = plant (one plant, one env), got " + std::to_string(c.train.envs));
+      if (c.plant.command.empty() && c.plant.port == 0)
+        throw ConfigError("plant.command", "env.kind = plant needs plant.command (a plant to start) or plant.port (one that listens)");
+    }
     if (c.train.algorithm == "ppo" && c.network.kind == "ao")
       throw ConfigError("network.kind", "must be mlp with env.kind = " + c.env.kind +
                                             " (the ao network reads a frame-stacked AO state)");
@@ -300,7 +318,9 @@ std::string train_config_reference_markdown() {
          "AO environment (`[sim]`, `[atmosphere]`, `[dm]`, ...: `docs/config.md`), and an override may name any "
          "AO key (`atmosphere.velocity=500`). With `env.kind = mujoco` the env is a MuJoCo task instead: the file's "
          "`[mujoco]` section (`docs/mujoco-config.md`), starting from the task's Gymnasium v4 defaults; with "
-         "`env.kind = quadcopter` the hover task's `[quadcopter]` section (`docs/quadcopter-config.md`).\n\n"
+         "`env.kind = quadcopter` the hover task's `[quadcopter]` section (`docs/quadcopter-config.md`); with "
+         "`env.kind = plant` an external plant (a real quadcopter) over the plant protocol (`docs/plant-protocol.md`), "
+         "as `[plant]` below says: `train.envs` = 1, test episodes flown one after another, no `--resume`.\n\n"
          "Order: the defaults below (those of `TrainConfig` in `exp/train_config.hpp` and `rl/ppo_config.hpp`); "
          "the AO environment loaded from `env.preset` (taken from the last `env.preset=` override, else from the "
          "file), or the MuJoCo task's defaults; every other key of the file; the overrides; then the checks. Unknown keys, wrong types, values "

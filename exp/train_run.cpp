@@ -130,6 +130,7 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
   r.stack = c.env.kind == "ao" ? c.env.stack : 0;
   r.frame_obs_dim = c.env.kind == "ao" ? c.ao.detector.pixels * c.ao.detector.pixels : 0;
   r.config_toml = train_config_to_toml(c);
+  r.reset_after_eval = c.env.kind == "plant";
   return r;
 }
 
@@ -175,10 +176,41 @@ OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed) {
   return r;
 }
 
-EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes) {
-  const int n = episodes > 0 ? episodes : c.eval.episodes;
+// One test episode after another on a single env (a plant).
+EvalResult evaluate_in_turn(const TrainConfig& c, uint64_t seed, PolicyView& policy, int n, const TrainEnvs& made) {
   const uint64_t ts = test_seed(c, seed);
-  VectorEnv envs(TrainEnvs(c).make_many(n, ts), c.train.threads);
+  const std::unique_ptr<Env> env = made.make(0, ts);
+  const int A = env->action_space().size();
+  const auto& low = env->action_space().low;
+  const auto& high = env->action_space().high;
+  std::vector<std::vector<double>> actions(n);
+  std::vector<double> coupling(n, 0.0), returns(n, 0.0), obs, mu;
+  std::vector<double> act(static_cast<size_t>(A));
+  std::vector<int> lengths(n, 0);
+  Info info;
+  Transition t;
+  for (int e = 0; e < n; ++e) {
+    env->reset(ts + uint64_t(e), obs, info);
+    do {
+      policy.mean_actions(obs, 1, mu);
+      for (int j = 0; j < A; ++j) act[size_t(j)] = std::clamp(double(float(mu[size_t(j)])), low[j], high[j]);
+      env->step(act, t);
+      actions[e].insert(actions[e].end(), act.begin(), act.end());
+      returns[e] += t.reward;
+      ++lengths[e];
+      obs = t.obs;
+    } while (!t.terminated && !t.truncated);
+  }
+  return summarise(actions, coupling, lengths, returns, A, false);
+}
+
+EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes, const TrainEnvs* made) {
+  const int n = episodes > 0 ? episodes : c.eval.episodes;
+  std::unique_ptr<TrainEnvs> own;
+  if (!made) own = std::make_unique<TrainEnvs>(c), made = own.get();
+  if (made->is_plant()) return evaluate_in_turn(c, seed, policy, n, *made);
+  const uint64_t ts = test_seed(c, seed);
+  VectorEnv envs(made->make_many(n, ts), c.train.threads);
   const int A = envs.action_space().size();
   const auto& low = envs.action_space().low;
   const auto& high = envs.action_space().high;
@@ -246,7 +278,7 @@ nlohmann::json eval_json(const EvalResult& r) {
 }
 
 nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
-                            std::ostream& progress, bool tty) {
+                            std::ostream& progress, bool tty, const std::string& init_from) {
   std::filesystem::create_directories(out_dir);
   PpoRun run = make_ppo_run(c, seed);
   run.out_dir = out_dir;
@@ -254,6 +286,14 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   run.resume = resume && have_checkpoint;
   if (!resume && have_checkpoint)
     throw InputError(out_dir + " already holds a run (checkpoint.pt); use --resume to continue it or another --out");
+  if (resume && c.env.kind == "plant")
+    throw InputError("--resume: a run on a plant cannot be resumed (its episodes cannot be replayed); start a new run, "
+                     "e.g. from the checkpoint with --init-from");
+  if (!init_from.empty() && c.train.algorithm != "ppo")
+    throw InputError("--init-from: PPO runs only (train.algorithm = " + c.train.algorithm + ")");
+  if (!init_from.empty() && !std::filesystem::is_regular_file(init_from))
+    throw FileError(init_from + ": no such checkpoint (--init-from)");
+  run.init_from = run.resume ? "" : init_from;
   if (run.resume && c.train.algorithm != "ppo")
     throw InputError("--resume: " + c.train.algorithm + " runs cannot be resumed exactly (their replay buffer is not "
                      "checkpointed); start a new run in another --out");
@@ -266,7 +306,8 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   }
   write_file_atomically(out_dir + "/config.toml", run.config_toml);
 
-  VectorEnv envs(TrainEnvs(c).make_many(c.train.envs, seed), c.train.threads);
+  const TrainEnvs made(c);
+  VectorEnv envs(made.make_many(c.train.envs, seed), c.train.threads);
 
   std::unique_ptr<EpochLogs> logs;
   bool logs_open = false;
@@ -298,7 +339,7 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
                   int(eta) / 60, int(eta) % 60);
     progress << buf << std::flush;
   };
-  Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p); };
+  Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p, 0, &made); };
   TrainSummary s;
   if (c.train.algorithm == "ppo") {
     s = train_ppo(run, envs, evaluate, sink, show);
@@ -339,7 +380,8 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   std::filesystem::remove(tmp);
   PpoRun run = make_ppo_run(c, seed);
   // The env's spaces decide the dimensions.
-  const std::unique_ptr<Env> probe = TrainEnvs(c).make(0, seed);
+  const TrainEnvs made(c);
+  const std::unique_ptr<Env> probe = made.make(0, seed);
   const int S = probe->observation_space().size(), A = probe->action_space().size();
   std::unique_ptr<PolicyView> policy;
   if (c.train.algorithm == "ppo") {
@@ -347,7 +389,7 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   } else {
     policy = load_offpolicy_policy(checkpoint, S, A, make_offpolicy_run(c, seed));
   }
-  const EvalResult r = evaluate_policy(c, seed, *policy, episodes);
+  const EvalResult r = evaluate_policy(c, seed, *policy, episodes, &made);
   nlohmann::json j = eval_json(r);
   if (c.env.kind == "ao") j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
   j["seed"] = seed;

@@ -24,12 +24,18 @@ OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed);
 // Trains; writes out_dir/{config.toml, metrics.csv, metrics.jsonl, checkpoint.pt, replay.bin}.
 // Returns the summary: test_coupling_mean, test_action_fluctuation, test_return, test_sm, steps,
 // wall_s, steps_per_s, epochs, seed, resumed_from_epoch. `progress` gets status text; tty selects a
-// rewritten progress line rather than one line per epoch.
+// rewritten progress line rather than one line per epoch. A new PPO run with init_from set starts
+// from that checkpoint's networks, optimiser state and return statistics (a fine-tune, or the next
+// stage of a pipeline), with this run's own counters, seed and learning-rate schedule.
 nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
-                            std::ostream& progress, bool tty);
+                            std::ostream& progress, bool tty, const std::string& init_from = "");
 
-// Deterministic test episodes of a policy on the config's test envs (eval.episodes, or `episodes` if > 0).
-EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes = 0);
+class TrainEnvs;
+// Deterministic test episodes of a policy on the config's test envs (eval.episodes, or `episodes` if > 0),
+// built from `envs` when given (a plant must be the training run's own). On a plant the episodes
+// are flown one after another, episode e reset with the test seed + e.
+EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& policy, int episodes = 0,
+                           const TrainEnvs* envs = nullptr);
 
 // The same test envs and steps driven by a classical controller ("flat", "shack-hartmann", ...).
 EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& controller, int episodes = 0);

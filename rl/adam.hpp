@@ -32,6 +32,12 @@ class Adam {
   }
 
   size_t groups() const { return groups_.size(); }
+  // Parameter tensors per group: what a saved state must match, beyond the tensors' sizes.
+  std::vector<int64_t> group_sizes() const {
+    std::vector<int64_t> n;
+    for (const Group& g : groups_) n.push_back(int64_t(g.params.size()));
+    return n;
+  }
   void set_lr(size_t group, double lr) { groups_.at(group).lr = lr; }
 
   // Gradients to zero in place (what torch 1.13's C++ zero_grad does).

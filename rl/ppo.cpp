@@ -207,6 +207,46 @@ class ModelPolicy : public PolicyView {
 
 }  // namespace
 
+// PpoRun::init_from: the networks, the Adam state and the return statistics of another run's
+// checkpoint, which must have the same state and action sizes and the same networks.
+void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam& optimiser, RunningMeanStd& ret_rms) {
+  torch::serialize::InputArchive in;
+  try {
+    in.load_from(path);
+  } catch (const c10::Error&) {
+    throw FileError(path + ": not a sapps checkpoint (--init-from)");
+  }
+  torch::Tensor layout;
+  in.read("layout", layout);
+  const int64_t s0 = layout[0].item<int64_t>(), a0 = layout[1].item<int64_t>();
+  if (s0 != S || a0 != A)
+    throw FileError(path + ": its policy reads " + std::to_string(s0) + " state values and acts on " + std::to_string(a0) +
+                    "; this env has " + std::to_string(S) + " and " + std::to_string(A) + " (--init-from)");
+  torch::serialize::InputArchive m, o;
+  in.read("model", m);
+  try {
+    model->load(m);
+  } catch (const c10::Error&) {
+    throw FileError(path + ": its networks differ from this config's [network] / [regulariser] (--init-from)");
+  }
+  torch::Tensor sizes;
+  const std::vector<int64_t> want = optimiser.group_sizes();
+  const bool same_groups = in.try_read("optimiser_groups", sizes) && sizes.numel() == int64_t(want.size()) &&
+                           std::equal(want.begin(), want.end(), sizes.data_ptr<int64_t>());
+  in.read("optimiser", o);
+  try {
+    if (!same_groups) throw std::runtime_error("parameter groups differ");
+    optimiser.load(o);
+  } catch (const std::exception&) {
+    throw FileError(path + ": its optimiser state does not fit this run's parameter groups (ppo.value_lr, LipsNet's K) "
+                           "(--init-from)");
+  }
+  torch::Tensor r;
+  in.read("ret_rms", r);
+  const auto v = read_f64s(r);
+  ret_rms.mean = v[0], ret_rms.var = v[1], ret_rms.count = v[2];
+}
+
 TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
                        const std::function<void(int64_t, int64_t, double)>& progress) {
   const auto t_start = Clock::now();
@@ -295,8 +335,9 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
                                  "(different build, config or env version?)");
     replay = ReplayLog(replay_path, replay_bytes);
     summary.resumed_from_epoch = epoch;
-  } else if (!replay_path.empty()) {
-    replay = ReplayLog(replay_path, -1);
+  } else {
+    if (!run.init_from.empty()) start_from(run.init_from, S, A, model, *optimiser, ret_rms);
+    if (!replay_path.empty()) replay = ReplayLog(replay_path, -1);
   }
 
   auto save_checkpoint = [&]() {
@@ -306,6 +347,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     optimiser->save(o);
     out.write("model", m);
     out.write("optimiser", o);
+    const std::vector<int64_t> group_sizes = optimiser->group_sizes();
+    out.write("optimiser_groups", torch::tensor(group_sizes, torch::kInt64));
     out.write("steps", i64(steps));
     out.write("updates", i64(updates));
     out.write("epoch", i64(epoch));
@@ -351,6 +394,12 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       rec["test_return"] = summary.last_eval.return_mean;
       rec["test_action_fluctuation"] = summary.last_eval.action_fluctuation;
       rec["test_sm"] = summary.last_eval.smoothness_sm;
+      if (run.reset_after_eval) {
+        // The test episodes flew the training envs' plant: the interrupted training episodes are
+        // dropped (the last collected row bootstraps, as at any collect boundary) and start afresh.
+        envs.reset(std::nullopt, obs, infos);
+        std::fill(episode_return.begin(), episode_return.end(), 0.0);
+      }
     }
     const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
     rec["wall_s"] = wall;

@@ -41,6 +41,12 @@ struct PpoRun {
   int stack = 0, frame_obs_dim = 0;
   std::string out_dir;  // "" = no checkpoints (tests)
   bool resume = false;
+  // A new run starts from this checkpoint's networks, Adam state and return statistics ("" = fresh);
+  // its counters, random streams and learning-rate schedule are its own. Ignored on resume.
+  std::string init_from;
+  // The evaluator steps the training envs' own plant (env.kind = plant): reset them after each
+  // evaluation.
+  bool reset_after_eval = false;
   std::string config_toml;  // the full configuration, stored in the checkpoint for `sapps eval`
 };
 
