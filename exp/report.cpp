@@ -33,14 +33,22 @@ struct Run {
   int64_t steps = 0;
   double wall_s = 0;
   uint64_t seed = 0;
+  std::string stage;  // "2_real" for a stage of a `sapps pipeline` folder, else ""
 };
 
 // AO: mode (and the algorithm when not PPO), velocity, r0. Other envs: their name (and the algorithm),
 // velocity and r0 -1. So PPO+SAPPS and SAC+SAPPS never share a row.
 using ExperimentKey = std::tuple<std::string, double, double>;
 
-ExperimentKey experiment_of(const TrainConfig& c) {
-  const std::string algo = c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm;
+// A pipeline's stages are experiments of their own, in stage order: "pipeline 2_real: plant".
+ExperimentKey experiment_of(const TrainConfig& c, const std::string& stage) {
+  const std::string algo = (c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm);
+  if (!stage.empty()) {
+    ExperimentKey k = experiment_of(c, "");
+    std::get<0>(k) = "pipeline " + stage + ": " + std::get<0>(k);
+    return k;
+  }
+  if (c.env.kind == "plant") return {"plant" + algo, -1.0, -1.0};
   if (c.env.kind == "mujoco") return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
   if (c.env.kind == "quadcopter") return {std::string("quadcopter") + (c.quadcopter.realistic.enabled ? " realistic" : "") + algo, -1.0, -1.0};
   return {c.ao.atmosphere.mode + algo, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
@@ -228,6 +236,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     run.path = f.string();
     run.config = load_train_config((f / "config.toml").string(), {}, config_dir);
     read_result(result.string(), run);
+    if (fs::is_regular_file(f.parent_path() / "pipeline.json")) run.stage = f.filename().string();
     runs.push_back(std::move(run));
   }
   if (runs.empty()) {
@@ -241,7 +250,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
   std::map<ExperimentKey, std::map<std::pair<size_t, std::string>, std::vector<const Run*>>> groups;
   for (const auto& r : runs) {
     const std::string& kind = r.config.regulariser.kind;
-    groups[experiment_of(r.config)][{method_rank(kind), kind}].push_back(&r);
+    groups[experiment_of(r.config, r.stage)][{method_rank(kind), kind}].push_back(&r);
   }
 
   for (const auto& [key, methods] : groups) {

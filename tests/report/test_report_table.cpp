@@ -287,3 +287,32 @@ TEST(Report, MujocoRunsAreGroupedByTaskWithoutReferences) {
 }
 
 }  // namespace
+
+namespace {
+
+// The stages of `sapps pipeline` folders (with pipeline.json) are experiments of their own, in stage
+// order, even where two stages have the same config.
+TEST(Report, PipelineStagesAreExperimentsOfTheirOwn) {
+  const std::string root = sapps::test::fresh_dir("pipe");
+  const double nan = std::nan("");
+  for (int s = 0; s < 2; ++s) {
+    const std::string p = root + "/qc_s" + std::to_string(s);
+    sapps::test::write_run(p + "/1_sim", "quadcopter/sapps", {nan, 0.1, -21.0 - s, 0.01, 1000000, 20, uint64_t(s)});
+    sapps::test::write_run(p + "/2_real", "quadcopter/sapps", {nan, 0.1, -23.0, 0.01, 10000, 20, uint64_t(s + 1)});
+    sapps::test::write_run(p + "/3_sim_again", "quadcopter/sapps", {nan, 0.1, -20.0, 0.01, 1000000, 20, uint64_t(s + 2)});
+    std::ofstream(p + "/pipeline.json") << "{}\n";
+  }
+  sapps::test::write_run(root + "/alone", "quadcopter/sapps", {nan, 0.1, -30.0, 0.01, 1000000, 20, 0});
+  ReportOptions options;
+  const ReportTable t = build_report({root}, options, SAPPS_CONFIG_DIR);
+  ASSERT_EQ(t.groups.size(), 4u);
+  EXPECT_EQ(t.groups[0].experiment, "pipeline 1_sim: quadcopter");
+  EXPECT_EQ(t.groups[1].experiment, "pipeline 2_real: quadcopter");
+  EXPECT_EQ(t.groups[2].experiment, "pipeline 3_sim_again: quadcopter");
+  EXPECT_EQ(t.groups[3].experiment, "quadcopter");
+  EXPECT_EQ(t.groups[0].n, 2);
+  EXPECT_EQ(t.groups[0].return_mean.mean, -21.5);
+  EXPECT_EQ(t.groups[3].return_mean.mean, -30.0);
+}
+
+}  // namespace
