@@ -53,9 +53,11 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp 
 sapps_floor(sapps_envs envs sapps_optics PkgConfig::TOMLPP nlohmann_json::nlohmann_json mujoco::mujoco)
 target_compile_definitions(sapps_envs PRIVATE SAPPS_MUJOCO_MODEL_DIR="${CMAKE_SOURCE_DIR}/models/mujoco")
 sapps_floor(sapps_control control sapps_envs)
+# The real-time policy runtime: no LibTorch, no envs (a controller links only this and core).
+sapps_floor(sapps_deploy deploy sapps_core)
 # LibTorch stays inside rl/ (networks, PPO, regularisers); rl's headers that exp/ and apps/ include
 # are torch-free.
-sapps_floor(sapps_rl rl sapps_envs ${TORCH_LIBRARIES})
+sapps_floor(sapps_rl rl sapps_envs sapps_deploy ${TORCH_LIBRARIES})
 # Adam's per-element square root vectorises only without errno (the values are never negative).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/rl/adam_kernel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only

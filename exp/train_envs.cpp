@@ -68,6 +68,11 @@ std::unique_ptr<Env> TrainEnvs::make(int index, uint64_t seed) const {
   return std::make_unique<QuadcopterEnv>(q, index);
 }
 
+std::unique_ptr<Env> TrainEnvs::make_unstacked(int index, uint64_t seed) const {
+  if (ao_) return AoEnv::create(ao_, index, seed);
+  return make(index, seed);
+}
+
 std::vector<std::unique_ptr<Env>> TrainEnvs::make_many(int n, uint64_t seed) const {
   if (is_plant() && n > 1)
     throw InputError("a plant is one env: " + std::to_string(n) + " envs asked for (train.envs must be 1)");

@@ -24,6 +24,9 @@ class TrainEnvs {
   // Env `index` of a vector env seeded with `seed` (its own random stream).
   std::unique_ptr<Env> make(int index, uint64_t seed) const;
   std::vector<std::unique_ptr<Env>> make_many(int n, uint64_t seed) const;
+  // Env `index` without the AO frame stack (a deployed policy stacks the frames itself); the same
+  // as make() for the other kinds.
+  std::unique_ptr<Env> make_unstacked(int index, uint64_t seed) const;
   // env.kind = plant: the envs are one plant (see above).
   bool is_plant() const { return c_.env.kind == "plant"; }
   // The AO system (env.kind = ao), for the classical controllers; nullptr otherwise.

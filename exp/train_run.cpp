@@ -365,10 +365,9 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   return out;
 }
 
-nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
-                                   const std::string& config_dir) {
+TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir) {
   const std::string toml = LoadedPolicy::stored_config(checkpoint);
-  const std::string tmp = std::filesystem::temp_directory_path() / ("sapps-eval-" + std::to_string(::getpid()) + ".toml");
+  const std::string tmp = std::filesystem::temp_directory_path() / ("sapps-ckpt-" + std::to_string(::getpid()) + ".toml");
   write_file_atomically(tmp, toml);
   TrainConfig c;
   try {
@@ -378,6 +377,12 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
     throw;
   }
   std::filesystem::remove(tmp);
+  return c;
+}
+
+nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
+                                   const std::string& config_dir) {
+  const TrainConfig c = checkpoint_config(checkpoint, config_dir);
   PpoRun run = make_ppo_run(c, seed);
   // The env's spaces decide the dimensions.
   const TrainEnvs made(c);

@@ -40,6 +40,9 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
 // The same test envs and steps driven by a classical controller ("flat", "shack-hartmann", ...).
 EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& controller, int episodes = 0);
 
+// The configuration stored in a checkpoint, loaded and checked.
+TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir);
+
 // `sapps eval`: loads the checkpoint and the config stored in it, and evaluates (episodes > 0
 // overrides eval.episodes). The JSON has the test metrics and the flat-mirror figures beside them.
 nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,

@@ -12,7 +12,7 @@ foreach(dir ${test_dirs})
       if(name STREQUAL "rl")
         set(floor sapps_exp)
       else()
-        set(floor sapps_exp_config sapps_control)
+        set(floor sapps_exp_config sapps_control sapps_deploy)
       endif()
       target_link_libraries(test_${name} PRIVATE ${floor} nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
       target_compile_definitions(test_${name} PRIVATE

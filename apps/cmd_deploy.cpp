@@ -1,0 +1,91 @@
+// sapps export / sapps bench policy / sapps run: a checkpoint's actor as a `.sapps` file, its
+// latency on one core, and a fixed-rate control loop on an env (deploy/policy.hpp).
+#include <algorithm>
+#include <chrono>
+#include <memory>
+
+#include "apps/cli.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "deploy/policy.hpp"
+#include "exp/export_checkpoint.hpp"
+#include "exp/policy_loop.hpp"
+#include "exp/train_config_io.hpp"
+
+namespace sapps::cli {
+
+namespace {
+
+// p50/p99 of act() on observations drawn once from N(0, 1), the stack reset every 100 calls.
+nlohmann::json bench_policy(const std::string& file, int calls, int warmup) {
+  if (calls < 1) throw ConfigError("--calls", "must be >= 1");
+  if (warmup < 0) throw ConfigError("--warmup", "must be >= 0");
+  Policy policy = Policy::load(file);
+  Rng rng(1, 0);
+  std::vector<double> obs(size_t(policy.obs_dim()) * 100), action(size_t(policy.action_dim()));
+  for (double& x : obs) x = rng.normal();
+  std::vector<double> us;
+  us.reserve(size_t(calls));
+  using Clock = std::chrono::steady_clock;
+  for (int k = 0; k < warmup + calls; ++k) {
+    if (k % 100 == 0) policy.reset();
+    const double* o = obs.data() + size_t(k % 100) * size_t(policy.obs_dim());
+    const auto t0 = Clock::now();
+    policy.act(o, action.data());
+    const auto t1 = Clock::now();
+    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+  std::sort(us.begin(), us.end());
+  auto q = [&](double p) { return us[std::min(us.size() - 1, size_t(p * double(us.size())))]; };
+  double mean = 0;
+  for (double u : us) mean += u / double(us.size());
+  return {{"policy", file},  {"calls", calls},     {"p50_us", q(0.5)}, {"p99_us", q(0.99)},
+          {"mean_us", mean}, {"max_us", us.back()}, {"state_dim", policy.state_dim()}};
+}
+
+}  // namespace
+
+void add_deploy_commands(CLI::App& app) {
+  struct ExportOptions {
+    std::string checkpoint, out;
+  };
+  auto e = std::make_shared<ExportOptions>();
+  auto* ex = app.add_subcommand("export", "write a checkpoint's actor as a .sapps policy (docs/policy-format.md)");
+  ex->add_option("--checkpoint", e->checkpoint, "checkpoint.pt of a PPO run")->required();
+  ex->add_option("--out", e->out, "the policy file to write")->required();
+  ex->callback([e] { print_json(export_checkpoint(e->checkpoint, e->out, config_dir())); });
+
+  struct BenchOptions {
+    std::string file;
+    int calls = 100000, warmup = 2000;
+  };
+  auto b = std::make_shared<BenchOptions>();
+  CLI::App* bench = app.get_subcommand("bench");
+  auto* bp = bench->add_subcommand("policy", "microseconds per deterministic action of a .sapps policy, one core");
+  bp->add_option("policy", b->file, "the .sapps file")->required();
+  bp->add_option("--calls", b->calls, "timed calls")->capture_default_str();
+  bp->add_option("--warmup", b->warmup, "untimed calls first")->capture_default_str();
+  bp->callback([b] { print_json(bench_policy(b->file, b->calls, b->warmup)); });
+
+  struct RunOptions {
+    std::string policy, config;
+    std::vector<std::string> sets;
+    PolicyLoopOptions loop;
+    long long seed = 0;
+  };
+  auto r = std::make_shared<RunOptions>();
+  auto* run = app.add_subcommand("run", "close the loop: a .sapps policy on a config's env at a fixed rate");
+  run->add_option("--policy", r->policy, "the .sapps file")->required();
+  run->add_option("--config", r->config, "training config whose env the policy drives (e.g. ao/v50/sapps)")->required();
+  run->add_option("--set", r->sets, "override a key: section.name=value (repeatable)");
+  run->add_option("--rate-hz", r->loop.rate_hz, "control periods per second")->capture_default_str();
+  run->add_option("--steps", r->loop.steps, "periods to run")->capture_default_str();
+  run->add_option("--seed", r->seed, "env seed")->capture_default_str();
+  run->callback([r] {
+    if (r->seed < 0) throw ConfigError("--seed", "must be >= 0");
+    r->loop.seed = uint64_t(r->seed);
+    print_json(run_policy_loop(r->policy, load_train_config(r->config, r->sets, config_dir()), r->loop));
+  });
+}
+
+}  // namespace sapps::cli

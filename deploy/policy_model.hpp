@@ -1,0 +1,58 @@
+#pragma once
+// A deterministic policy a = clip(μ(s)) as plain data, and its file format `.sapps` (version 1,
+// docs/policy-format.md): what `sapps export` writes from a checkpoint and deploy/policy.hpp runs
+// without LibTorch. No LibTorch here.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace sapps {
+
+inline constexpr uint32_t kPolicyFormatVersion = 1;
+
+// A policy file is missing, truncated, corrupt, of another version or inconsistent.
+class PolicyFileError : public FileError {
+ public:
+  using FileError::FileError;
+};
+
+enum class PolicyKind : uint32_t { mlp = 1, ao = 2 };
+enum class Activation : uint32_t { none = 0, relu = 1, tanh = 2 };
+// Which part of the actor a layer belongs to. mlp: trunk, mean. ao: obs_head, act_head, combiner, mean.
+enum class LayerGroup : uint32_t { trunk = 1, obs_head = 2, act_head = 3, combiner = 4, mean = 5 };
+
+struct DenseLayer {
+  LayerGroup group = LayerGroup::trunk;
+  int in = 0, out = 0;
+  Activation activation = Activation::none;
+  std::vector<float> weight;  // out × in, row-major (a torch Linear's weight)
+  std::vector<float> bias;    // out
+};
+
+struct PolicyModel {
+  PolicyKind kind = PolicyKind::mlp;
+  int obs_dim = 0;        // one observation of the env
+  int action_dim = 0;
+  int stack = 0;          // ao: frames of observations and of applied actions in the state; mlp: 0
+  float max_action = 0;   // μ = max_action·tanh(mean layer) when > 0, else the mean layer itself
+  std::vector<float> obs_offset, obs_scale;    // obs_dim each: the network reads (obs − offset)·scale
+  std::vector<float> action_low, action_high;  // action_dim each: the env's box, the action is clipped to it
+  std::vector<DenseLayer> layers;              // groups in the order above, each group's layers in order
+  std::string source;                          // free text (where it came from), at most 64 KiB
+};
+
+// Checks every rule of the format (sizes, group order and chaining, finite numbers); throws
+// PolicyFileError naming `name` and the first violation.
+void validate_policy(const PolicyModel& m, const std::string& name);
+
+std::string serialise_policy(const PolicyModel& m);
+// Parses and validates a whole file's bytes.
+PolicyModel parse_policy(const void* data, size_t size, const std::string& name);
+PolicyModel read_policy_file(const std::string& path);
+// Written atomically (a reader never sees half a file).
+void write_policy_file(const std::string& path, const PolicyModel& m);
+
+}  // namespace sapps

@@ -1,0 +1,81 @@
+#include "rl/policy_export.hpp"
+
+#include <filesystem>
+
+#include "rl/networks.hpp"
+
+namespace sapps {
+
+namespace {
+
+Activation activation_of(const std::string& name) { return name == "tanh" ? Activation::tanh : Activation::relu; }
+
+void add_stack(PolicyModel& m, const DenseStack& s, LayerGroup group) {
+  for (const auto& lin : s->layers) {
+    DenseLayer l;
+    l.group = group;
+    l.in = int(lin->weight.size(1));
+    l.out = int(lin->weight.size(0));
+    l.activation = activation_of(s->activation);
+    const torch::Tensor w = lin->weight.detach().contiguous().to(torch::kFloat32);
+    const torch::Tensor b = lin->bias.detach().contiguous().to(torch::kFloat32);
+    l.weight.assign(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
+    l.bias.assign(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
+    m.layers.push_back(std::move(l));
+  }
+}
+
+}  // namespace
+
+PolicyModel export_ppo_policy(const std::string& checkpoint, int state_dim, int action_dim, const PpoRun& run,
+                              const std::vector<double>& low, const std::vector<double>& high, const std::string& source) {
+  if (run.regulariser.kind == "lipsnet_g" || run.regulariser.kind == "lipsnet_l")
+    throw InputError(checkpoint + ": a LipsNet actor cannot be exported (policy format version " +
+                     std::to_string(kPolicyFormatVersion) + " has no Jacobian-normalised layer)");
+  if (!std::filesystem::exists(checkpoint)) throw FileError(checkpoint + ": checkpoint not found");
+  StateLayout layout;
+  layout.state_dim = state_dim;
+  if (run.stack > 0) layout.stack = run.stack, layout.obs_dim = run.frame_obs_dim, layout.act_dim = action_dim;
+  auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout, action_dim);
+  torch::serialize::InputArchive in, archive;
+  try {
+    in.load_from(checkpoint);
+    in.read("model", archive);
+    model->load(archive);
+  } catch (const c10::Error& e) {
+    throw FileError(checkpoint + ": not a sapps PPO checkpoint or it does not match its config: " +
+                    std::string(e.what_without_backtrace()));
+  }
+
+  PolicyModel m;
+  m.kind = run.stack > 0 ? PolicyKind::ao : PolicyKind::mlp;
+  m.obs_dim = run.stack > 0 ? run.frame_obs_dim : state_dim;
+  m.action_dim = action_dim;
+  m.stack = run.stack;
+  m.max_action = float(run.network.max_action);
+  m.obs_offset.assign(size_t(m.obs_dim), 0.0f);  // sapps's PPO reads raw observations
+  m.obs_scale.assign(size_t(m.obs_dim), 1.0f);
+  m.action_low.assign(low.begin(), low.end());
+  m.action_high.assign(high.begin(), high.end());
+  m.source = source;
+  const Trunk& t = model->actor;
+  if (t->mlp) {
+    add_stack(m, t->mlp, LayerGroup::trunk);
+  } else {
+    add_stack(m, t->obs_head, LayerGroup::obs_head);
+    add_stack(m, t->act_head, LayerGroup::act_head);
+    add_stack(m, t->combiner, LayerGroup::combiner);
+  }
+  DenseLayer mean;
+  mean.group = LayerGroup::mean;
+  mean.in = int(model->mu->weight.size(1));
+  mean.out = action_dim;
+  const torch::Tensor w = model->mu->weight.detach().contiguous(), b = model->mu->bias.detach().contiguous();
+  mean.weight.assign(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
+  mean.bias.assign(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
+  m.layers.push_back(std::move(mean));
+  validate_policy(m, checkpoint);
+  return m;
+}
+
+}  // namespace sapps

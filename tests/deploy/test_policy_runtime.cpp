@@ -1,0 +1,276 @@
+// The policy file format and the runtime, without LibTorch: round trips, every kind of bad file,
+// the forward pass against a plain double-precision one, the frame stack against envs/frame_stack,
+// and no allocation after construction.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <new>
+
+#include "core/crc32c.hpp"
+#include "core/rng.hpp"
+#include "deploy/policy.hpp"
+#include "envs/frame_stack.hpp"
+#include "envs/quadcopter_env.hpp"
+
+// Every operator new of this test binary is counted (the runtime must not allocate in act()).
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t n, std::align_val_t a) {
+  ++g_allocations;
+  const std::size_t al = std::size_t(a);
+  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace sapps {
+namespace {
+
+DenseLayer random_layer(LayerGroup g, int in, int out, Activation a, Rng& rng) {
+  DenseLayer l;
+  l.group = g, l.in = in, l.out = out, l.activation = a;
+  for (int k = 0; k < in * out; ++k) l.weight.push_back(float(rng.normal() / std::sqrt(double(in))));
+  for (int k = 0; k < out; ++k) l.bias.push_back(float(0.1 * rng.normal()));
+  return l;
+}
+
+// An AO-shaped policy (heads, combiner, mean) with sizes that are not multiples of 8 or 64.
+PolicyModel ao_model(int obs_dim, int action_dim, int stack, int H, uint64_t seed) {
+  Rng rng(seed, 0);
+  PolicyModel m;
+  m.kind = PolicyKind::ao;
+  m.obs_dim = obs_dim, m.action_dim = action_dim, m.stack = stack;
+  m.max_action = 0.2f;
+  for (int k = 0; k < obs_dim; ++k) m.obs_offset.push_back(float(0.1 * k)), m.obs_scale.push_back(float(1.0 + 0.5 * k));
+  m.action_low.assign(size_t(action_dim), -0.15f);
+  m.action_high.assign(size_t(action_dim), 0.15f);
+  const int F = 2 * H / 3;
+  m.layers.push_back(random_layer(LayerGroup::obs_head, stack * obs_dim, H, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::obs_head, H, H, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::act_head, stack * action_dim, H, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::act_head, H, H, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::combiner, 2 * H, F, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::combiner, F, F, Activation::relu, rng));
+  m.layers.push_back(random_layer(LayerGroup::mean, F, action_dim, Activation::none, rng));
+  m.source = "test";
+  return m;
+}
+
+PolicyModel mlp_model(int obs_dim, int action_dim, int H, uint64_t seed) {
+  Rng rng(seed, 0);
+  PolicyModel m;
+  m.kind = PolicyKind::mlp;
+  m.obs_dim = obs_dim, m.action_dim = action_dim;
+  m.obs_offset.assign(size_t(obs_dim), 0.0f);
+  m.obs_scale.assign(size_t(obs_dim), 1.0f);
+  m.action_low.assign(size_t(action_dim), -1.0f);
+  m.action_high.assign(size_t(action_dim), 1.0f);
+  m.layers.push_back(random_layer(LayerGroup::trunk, obs_dim, H, Activation::tanh, rng));
+  m.layers.push_back(random_layer(LayerGroup::trunk, H, H, Activation::tanh, rng));
+  m.layers.push_back(random_layer(LayerGroup::mean, H, action_dim, Activation::none, rng));
+  return m;
+}
+
+// The forward pass in double, straight from the definition.
+std::vector<double> dense(const std::vector<DenseLayer>& layers, LayerGroup g, std::vector<double> x) {
+  for (const DenseLayer& l : layers) {
+    if (l.group != g) continue;
+    std::vector<double> y(size_t(l.out));
+    for (int o = 0; o < l.out; ++o) {
+      double s = l.bias[o];
+      for (int i = 0; i < l.in; ++i) s += double(l.weight[size_t(o) * l.in + i]) * x[i];
+      y[o] = l.activation == Activation::relu ? std::max(s, 0.0) : l.activation == Activation::tanh ? std::tanh(s) : s;
+    }
+    x = y;
+  }
+  return x;
+}
+
+std::vector<double> reference_mean(const PolicyModel& m, const std::vector<double>& state) {
+  std::vector<double> f;
+  if (m.kind == PolicyKind::mlp) {
+    f = dense(m.layers, LayerGroup::trunk, state);
+  } else {
+    const size_t ob = size_t(m.stack * m.obs_dim);
+    f = dense(m.layers, LayerGroup::obs_head, std::vector<double>(state.begin(), state.begin() + long(ob)));
+    const auto a = dense(m.layers, LayerGroup::act_head, std::vector<double>(state.begin() + long(ob), state.end()));
+    f.insert(f.end(), a.begin(), a.end());
+    f = dense(m.layers, LayerGroup::combiner, f);
+  }
+  auto mu = dense(m.layers, LayerGroup::mean, f);
+  if (m.max_action > 0)
+    for (double& v : mu) v = m.max_action * std::tanh(v);
+  return mu;
+}
+
+TEST(Crc32c, KnownValue) {
+  EXPECT_EQ(crc32c("123456789", 9), 0xE3069283u);
+  EXPECT_EQ(crc32c("", 0), 0u);
+  // Continuing a CRC over two pieces gives the CRC of the whole.
+  EXPECT_EQ(crc32c("6789", 4, crc32c("12345", 5)), 0xE3069283u);
+}
+
+TEST(PolicyFile, RoundTripsExactly) {
+  for (const PolicyModel& m : {ao_model(5, 3, 4, 37, 1), mlp_model(7, 2, 20, 2)}) {
+    const std::string bytes = serialise_policy(m);
+    const PolicyModel back = parse_policy(bytes.data(), bytes.size(), "mem");
+    EXPECT_EQ(serialise_policy(back), bytes);
+    EXPECT_EQ(back.layers.size(), m.layers.size());
+    EXPECT_EQ(back.layers[1].weight, m.layers[1].weight);
+    EXPECT_EQ(back.source, m.source);
+  }
+}
+
+void expect_refused(const std::string& bytes, const std::string& fragment) {
+  try {
+    parse_policy(bytes.data(), bytes.size(), "bad.sapps");
+    ADD_FAILURE() << "accepted; expected an error with '" << fragment << "'";
+  } catch (const PolicyFileError& e) {
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("bad.sapps: ", 0), 0u) << e.what();
+  }
+}
+
+// Rewrites the checksum, so that a test reaches the check after it.
+std::string resealed(std::string b) {
+  const uint32_t c = crc32c(b.data(), b.size() - 4);
+  std::memcpy(&b[b.size() - 4], &c, 4);
+  return b;
+}
+
+TEST(PolicyFile, BadFilesAreRefusedWithTheReason) {
+  const std::string good = serialise_policy(ao_model(5, 3, 4, 37, 1));
+  expect_refused(good.substr(0, 10), "truncated");
+  expect_refused(good.substr(0, good.size() - 1), "truncated");
+  expect_refused(good + "x", "1 bytes after the end");
+  std::string b = good;
+  b[0] = 'X';
+  expect_refused(b, "not a sapps policy file");
+  b = good;
+  b[8] = 2;  // version 2
+  expect_refused(b, "format version 2; this sapps reads version 1");
+  b = good;
+  b[good.size() / 2] ^= 0x10;  // one flipped bit in the weights
+  expect_refused(b, "checksum mismatch");
+  b = good;
+  const float nan = std::nanf("");
+  std::memcpy(&b[good.size() - 8], &nan, 4);  // the last bias
+  expect_refused(resealed(b), "NaN or infinite");
+  b = good;
+  const uint32_t huge = 1u << 30;
+  std::memcpy(&b[28], &huge, 4);  // obs_dim
+  expect_refused(resealed(b), "obs_dim = 1073741824 is outside");
+  b = good;
+  const uint32_t mlp = 1;
+  std::memcpy(&b[24], &mlp, 4);  // kind mlp with a stack and heads
+  expect_refused(resealed(b), "must be 0 for an mlp policy");
+  // Every prefix of a good file is refused cleanly (no crash, no acceptance).
+  for (size_t n = 0; n < good.size(); n += 97) EXPECT_THROW(parse_policy(good.data(), n, "p"), PolicyFileError) << n;
+  EXPECT_THROW(read_policy_file("/nonexistent/policy.sapps"), PolicyFileError);
+}
+
+TEST(PolicyFile, InconsistentModelsAreRefusedBeforeWriting) {
+  PolicyModel m = ao_model(5, 3, 4, 37, 1);
+  m.layers[4].in += 1;  // the combiner no longer reads both heads
+  EXPECT_THROW(serialise_policy(m), PolicyFileError);
+  m = ao_model(5, 3, 4, 37, 1);
+  std::swap(m.layers[0], m.layers[2]);  // act head before obs head
+  EXPECT_THROW(serialise_policy(m), PolicyFileError);
+  m = mlp_model(7, 2, 20, 2);
+  m.layers.back().out = 3;
+  m.layers.back().weight.resize(60), m.layers.back().bias.resize(3);
+  EXPECT_THROW(serialise_policy(m), PolicyFileError);
+}
+
+TEST(PolicyRuntime, MatchesThePlainForwardPass) {
+  for (const PolicyModel& m : {ao_model(5, 3, 4, 37, 3), ao_model(25, 9, 7, 80, 4), mlp_model(7, 2, 70, 5)}) {
+    Policy p(m);
+    Rng rng(9, 0);
+    std::vector<double> obs(size_t(m.obs_dim)), action(size_t(m.action_dim));
+    p.reset();
+    for (int t = 0; t < 5; ++t) {
+      for (double& x : obs) x = rng.normal();
+      p.act(obs.data(), action.data());
+      const std::vector<double> state(p.state().begin(), p.state().end());
+      const std::vector<double> mu = reference_mean(m, state);
+      for (int j = 0; j < m.action_dim; ++j) {
+        EXPECT_NEAR(p.mean()[j], mu[j], 1e-5 * (1 + std::fabs(mu[j]))) << "step " << t << " action " << j;
+        EXPECT_EQ(action[j], std::clamp(double(p.mean()[j]), double(m.action_low[j]), double(m.action_high[j])));
+      }
+    }
+  }
+}
+
+// The runtime's stacked state equals FrameStack's observation, step by step, across an episode end.
+TEST(PolicyRuntime, KeepsTheFrameStackAsEnvsFrameStack) {
+  QuadcopterConfig qc;
+  qc.sim.max_steps = 6;
+  PolicyModel m = ao_model(2, 1, 3, 16, 6);
+  m.obs_offset.assign(2, 0.0f), m.obs_scale.assign(2, 1.0f);
+  m.action_low = {-0.2f}, m.action_high = {0.2f};
+  Policy p(m);
+  FrameStack stacked(std::make_unique<QuadcopterEnv>(qc, 0), 3);
+  QuadcopterEnv raw(qc, 0);
+  std::vector<double> s, o, action(1);
+  Info info;
+  stacked.reset(4, s, info);
+  raw.reset(4, o, info);
+  p.reset();
+  Transition ts, tr;
+  for (int t = 0; t < 14; ++t) {
+    p.act(o.data(), action.data());
+    ASSERT_EQ(p.state().size(), s.size());
+    for (size_t k = 0; k < s.size(); ++k) EXPECT_EQ(p.state()[k], float(s[k])) << "t " << t << " k " << k;
+    stacked.step(action, ts);
+    raw.step(action, tr);
+    s = ts.obs, o = tr.obs;
+    if (tr.truncated) {
+      stacked.reset(std::nullopt, s, info);
+      raw.reset(std::nullopt, o, info);
+      p.reset();
+    }
+  }
+}
+
+TEST(PolicyRuntime, NoAllocationAfterConstruction) {
+  const PolicyModel m = ao_model(25, 9, 7, 80, 7);
+  const long start = g_allocations.load();
+  Policy p(m);
+  EXPECT_GT(g_allocations.load(), start) << "the counter does not see the constructor's buffers";
+  std::vector<double> obs(25, 0.5), action(9);
+  p.reset();
+  const long before = g_allocations.load();
+  for (int t = 0; t < 200; ++t) {
+    if (t % 50 == 0) p.reset();
+    obs[t % 25] += 0.01;
+    p.act(obs.data(), action.data());
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+TEST(PolicyRuntime, LoadsAFileWrittenAtomically) {
+  const std::string path = testing::TempDir() + "/sapps_policy_test.sapps";
+  const PolicyModel m = mlp_model(3, 1, 9, 8);
+  write_policy_file(path, m);
+  Policy a = Policy::load(path), b(m);
+  const double obs[3] = {0.1, -0.2, 0.3};
+  double x = 0, y = 0;
+  a.act(obs, &x);
+  b.act(obs, &y);
+  EXPECT_EQ(x, y);
+}
+
+}  // namespace
+}  // namespace sapps
