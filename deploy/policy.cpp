@@ -12,17 +12,38 @@ namespace {
 
 constexpr int kPanel = 64;  // outputs per panel: eight ymm accumulators
 
-// y[0 .. 8V) = b + W·x for one panel of 8V outputs (w: in rows of 8V weights).
+// y[0 .. 8V) = b + W·x for one panel of 8V outputs (w: in rows of 8V weights). The accumulators are
+// named, not an array: GCC 12 spills an array of __m256 to the stack on every iteration.
 template <int V>
 void panel_matvec(const float* w, const float* x, int in, const float* b, float* y) {
-  __m256 acc[V];
-  for (int v = 0; v < V; ++v) acc[v] = _mm256_loadu_ps(b + 8 * v);
-  for (int i = 0; i < in; ++i) {
+  const __m256 zero = _mm256_setzero_ps();
+  __m256 a0 = _mm256_loadu_ps(b), a1 = zero, a2 = zero, a3 = zero, a4 = zero, a5 = zero, a6 = zero, a7 = zero;
+  if constexpr (V > 1) a1 = _mm256_loadu_ps(b + 8);
+  if constexpr (V > 2) a2 = _mm256_loadu_ps(b + 16);
+  if constexpr (V > 3) a3 = _mm256_loadu_ps(b + 24);
+  if constexpr (V > 4) a4 = _mm256_loadu_ps(b + 32);
+  if constexpr (V > 5) a5 = _mm256_loadu_ps(b + 40);
+  if constexpr (V > 6) a6 = _mm256_loadu_ps(b + 48);
+  if constexpr (V > 7) a7 = _mm256_loadu_ps(b + 56);
+  for (int i = 0; i < in; ++i, w += 8 * V) {
     const __m256 xi = _mm256_broadcast_ss(x + i);
-    const float* row = w + size_t(i) * 8 * V;
-    for (int v = 0; v < V; ++v) acc[v] = _mm256_fmadd_ps(xi, _mm256_load_ps(row + 8 * v), acc[v]);
+    a0 = _mm256_fmadd_ps(xi, _mm256_load_ps(w), a0);
+    if constexpr (V > 1) a1 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 8), a1);
+    if constexpr (V > 2) a2 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 16), a2);
+    if constexpr (V > 3) a3 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 24), a3);
+    if constexpr (V > 4) a4 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 32), a4);
+    if constexpr (V > 5) a5 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 40), a5);
+    if constexpr (V > 6) a6 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 48), a6);
+    if constexpr (V > 7) a7 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 56), a7);
   }
-  for (int v = 0; v < V; ++v) _mm256_storeu_ps(y + 8 * v, acc[v]);
+  _mm256_storeu_ps(y, a0);
+  if constexpr (V > 1) _mm256_storeu_ps(y + 8, a1);
+  if constexpr (V > 2) _mm256_storeu_ps(y + 16, a2);
+  if constexpr (V > 3) _mm256_storeu_ps(y + 24, a3);
+  if constexpr (V > 4) _mm256_storeu_ps(y + 32, a4);
+  if constexpr (V > 5) _mm256_storeu_ps(y + 40, a5);
+  if constexpr (V > 6) _mm256_storeu_ps(y + 48, a6);
+  if constexpr (V > 7) _mm256_storeu_ps(y + 56, a7);
 }
 
 using PanelKernel = void (*)(const float*, const float*, int, const float*, float*);
