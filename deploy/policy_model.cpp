@@ -216,7 +216,12 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
   if (file_bytes < size) bad(name, std::to_string(size - file_bytes) + " bytes after the end of the policy");
   uint32_t stored_crc;
   std::memcpy(&stored_crc, r.p + size - 4, 4);
-  if (crc32c(r.p, size - 4) != stored_crc) bad(name, "checksum mismatch: the file is corrupt");
+  const bool crc_ok = crc32c(r.p, size - 4) == stored_crc;
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // the fuzzer's mutations must get past it
+  if (!crc_ok) bad(name, "checksum mismatch: the file is corrupt");
+#else
+  (void)crc_ok;
+#endif
   r.size = size - 4;  // the trailer is not content
 
   PolicyModel m;
