@@ -9,6 +9,7 @@ packages=(
   libpng-dev
   libtorch-dev libgloo-dev libopenblas0-pthread
   libmujoco-dev libqhull-dev
+  clang-14 libclang-rt-14-dev
 )
 missing=()
 for p in "${packages[@]}"; do

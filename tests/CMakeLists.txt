@@ -24,3 +24,10 @@ foreach(dir ${test_dirs})
     endif()
   endif()
 endforeach()
+
+# A short libFuzzer run of the policy loader (the 10-minute one: BENCHMARKS.md), where clang is installed.
+find_program(SAPPS_CLANGXX NAMES clang++-14 clang++)
+if(SAPPS_CLANGXX)
+  add_test(NAME PolicyFileFuzz.Smoke15s COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz-policy.sh 15 ${CMAKE_BINARY_DIR}/fuzz-smoke)
+  set_tests_properties(PolicyFileFuzz.Smoke15s PROPERTIES TIMEOUT 600)
+endif()
