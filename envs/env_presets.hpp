@@ -1,0 +1,24 @@
+#pragma once
+// One env from a preset name, the way `sapps bench env`, `sapps env rollout` and the Python module
+// read it: "mujoco/<task>" is a MuJoCo task, "quadcopter/<name>" the hover task, anything else an AO
+// preset (thesis, physical, or a .toml file). Overrides are "section.name=value".
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/env.hpp"
+
+namespace sapps {
+
+struct PresetEnv {
+  std::unique_ptr<Env> env;
+  std::string kind;       // ao | mujoco | quadcopter
+  uint64_t seed = 0;      // the preset's own seed (sim.seed, quadcopter.seed); 0 for MuJoCo
+};
+
+// stack > 0 wraps an AO env in the reference's frame stack (envs/frame_stack.hpp).
+PresetEnv make_preset_env(const std::string& name, const std::vector<std::string>& overrides,
+                          const std::string& config_dir, int index = 0, int stack = 0);
+
+}  // namespace sapps

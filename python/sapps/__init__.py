@@ -1,0 +1,193 @@
+"""sapps for Python: the WSL-AO, quadcopter and MuJoCo environments of sapps (C++), with the
+Gymnasium API.
+
+    import sapps
+    env = sapps.make("WslAo-v0", stack=7, **{"atmosphere.velocity": 50})
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+    envs = sapps.make_vec("WslAo-v0", num_envs=16, threads=2)   # numpy views, no copies, autoreset
+
+Ids (also as "sapps/<id>"): WslAo-v0, QuadcopterHover-v0, QuadcopterHoverRealistic-v0, and the MuJoCo
+tasks HalfCheetah-v4, Walker2d-v4, Hopper-v4, Ant-v4, Swimmer-v4, Reacher-v4. Keyword arguments:
+config (another preset or a .toml file), stack (AO frame stack), and any configuration key
+"section.name" (docs/config.md, docs/mujoco-config.md, docs/quadcopter-config.md) as a keyword.
+When gymnasium is importable the envs are gymnasium.Env subclasses, the ids are registered with
+gymnasium.make, and the spaces are gymnasium.spaces.Box; otherwise sapps.spaces.Box.
+"""
+import numpy as np
+
+from . import _sapps
+from ._paths import CONFIG_DIR
+
+try:
+    import gymnasium as _gym
+except ImportError:  # the envs work without it
+    _gym = None
+
+if _gym is not None:
+    from gymnasium.spaces import Box
+else:
+    from .spaces import Box
+
+__all__ = ["make", "make_vec", "ids", "Env", "VectorEnv", "Box"]
+
+# id -> (preset, seconds per step for render_fps)
+_IDS = {
+    "WslAo-v0": ("thesis", 1e-4),
+    "QuadcopterHover-v0": ("quadcopter/hover", 0.1),
+    "QuadcopterHoverRealistic-v0": ("quadcopter/hover_realistic", 0.1),
+    "HalfCheetah-v4": ("mujoco/halfcheetah", 0.05),
+    "Walker2d-v4": ("mujoco/walker2d", 0.008),
+    "Hopper-v4": ("mujoco/hopper", 0.008),
+    "Ant-v4": ("mujoco/ant", 0.05),
+    "Swimmer-v4": ("mujoco/swimmer", 0.04),
+    "Reacher-v4": ("mujoco/reacher", 0.02),
+}
+
+
+def ids():
+    """Every env id sapps.make accepts (without the "sapps/" namespace)."""
+    return sorted(_IDS)
+
+
+class EnvSpec:
+    """What gymnasium.envs.registration.EnvSpec holds, for when gymnasium is absent."""
+
+    def __init__(self, id, kwargs):
+        self.id, self.kwargs, self.entry_point = id, dict(kwargs), "sapps:Env"
+        self.max_episode_steps = None
+
+    def __repr__(self):
+        return f"EnvSpec(id={self.id!r}, kwargs={self.kwargs!r})"
+
+
+def _resolve(env_id):
+    name = env_id[len("sapps/"):] if env_id.startswith("sapps/") else env_id
+    if name not in _IDS:
+        raise ValueError(f"unknown sapps env id {env_id!r}; known: {', '.join(ids())}")
+    return name
+
+
+def _overrides(kwargs):
+    """Keyword arguments "section.name" (or section__name) -> "section.name=value" strings."""
+    out = []
+    for key, value in kwargs.items():
+        key = key.replace("__", ".")
+        if "." not in key:
+            raise ValueError(f"unknown keyword {key!r}: configuration keys are 'section.name' (e.g. 'atmosphere.velocity')")
+        text = ("true" if value else "false") if isinstance(value, bool) else str(value)
+        out.append(f"{key}={text}")
+    return out
+
+
+def _box(d):
+    return Box(low=d["low"].reshape(d["shape"]), high=d["high"].reshape(d["shape"]), shape=tuple(d["shape"]),
+               dtype=np.float64)
+
+
+_Base = _gym.Env if _gym is not None else object
+
+
+class Env(_Base):
+    """One sapps env with the Gymnasium API. Observations are float64 arrays (the AO detector's are
+    already quantised to the preset's obs dtype); actions are clipped to the box by the env."""
+
+    def __init__(self, env_id="WslAo-v0", config=None, stack=0, render_mode=None, **kwargs):
+        name = _resolve(env_id)
+        preset, dt = _IDS[name]
+        if render_mode is not None:
+            raise ValueError(f"render_mode {render_mode!r}: sapps envs have no render mode (use `sapps render` for AO images)")
+        self._env = _sapps.Env(config or preset, _overrides(kwargs), CONFIG_DIR, int(stack))
+        self.observation_space = _box(self._env.observation_space)
+        self.action_space = _box(self._env.action_space)
+        self.metadata = {"render_modes": [], "render_fps": 1.0 / dt}
+        self.render_mode = None
+        self._spec = EnvSpec("sapps/" + name, dict(config=config, stack=stack, **kwargs))
+        self.kind = self._env.kind
+
+    @property
+    def spec(self):
+        return getattr(self, "_registered_spec", None) or self._spec
+
+    @spec.setter
+    def spec(self, value):  # gymnasium.make sets it
+        self._registered_spec = value
+
+    def reset(self, *, seed=None, options=None):
+        if _gym is not None:
+            super().reset(seed=seed)
+        return self._env.reset(None if seed is None else int(seed))
+
+    def step(self, action):
+        return self._env.step(np.asarray(action, dtype=np.float64).ravel())
+
+    def render(self):
+        return None
+
+    def close(self):
+        self._env = None
+
+
+class VectorEnv:
+    """N sapps envs stepped together on a C++ thread pool (EnvPool-style). step() returns numpy views
+    of buffers this object owns: no copies, rewritten in place by the next step (copy what you keep).
+    Ended envs reset at once; infos["final_observation"][i] is the last observation of env i's
+    episode (None where it did not end), infos["_final_observation"] the mask. Results do not depend
+    on `threads`."""
+
+    def __init__(self, env_id="WslAo-v0", num_envs=1, threads=1, config=None, stack=0, **kwargs):
+        name = _resolve(env_id)
+        preset, _ = _IDS[name]
+        self._envs = _sapps.VectorEnv(config or preset, _overrides(kwargs), CONFIG_DIR, int(num_envs), int(threads),
+                                      int(stack))
+        self.num_envs = int(num_envs)
+        self.single_observation_space = _box(self._envs.observation_space)
+        self.single_action_space = _box(self._envs.action_space)
+        n = self.num_envs
+        so, sa = self.single_observation_space, self.single_action_space
+        self.observation_space = Box(np.broadcast_to(so.low, (n,) + so.shape), np.broadcast_to(so.high, (n,) + so.shape),
+                                     shape=(n,) + so.shape, dtype=np.float64)
+        self.action_space = Box(np.broadcast_to(sa.low, (n,) + sa.shape), np.broadcast_to(sa.high, (n,) + sa.shape),
+                                shape=(n,) + sa.shape, dtype=np.float64)
+        self.metadata = {"autoreset_mode": "same-step"}
+
+    @staticmethod
+    def _infos(list_of_dicts):
+        keys = sorted({k for d in list_of_dicts for k in d if k != "final_observation"})
+        out = {k: np.array([d.get(k, np.nan) for d in list_of_dicts]) for k in keys}
+        ended = np.array(["final_observation" in d for d in list_of_dicts])
+        if ended.any():
+            finals = np.empty(len(list_of_dicts), dtype=object)
+            for i, d in enumerate(list_of_dicts):
+                finals[i] = d.get("final_observation")
+            out["final_observation"] = finals
+            out["_final_observation"] = ended
+        return out
+
+    def reset(self, *, seed=None, options=None):
+        obs, infos = self._envs.reset(None if seed is None else int(seed))
+        return obs, self._infos(infos)
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, infos = self._envs.step(np.asarray(actions, dtype=np.float64))
+        return obs, rewards, terminated, truncated, self._infos(infos)
+
+    def close(self):
+        self._envs = None
+
+
+def make(env_id, **kwargs):
+    """sapps.make("WslAo-v0", **config) -> Env."""
+    return Env(env_id, **kwargs)
+
+
+def make_vec(env_id, num_envs=1, threads=1, **kwargs):
+    """N envs of one id on `threads` C++ threads -> VectorEnv."""
+    return VectorEnv(env_id, num_envs=num_envs, threads=threads, **kwargs)
+
+
+if _gym is not None:
+    for _name in _IDS:
+        if "sapps/" + _name not in _gym.registry:
+            _gym.register(id="sapps/" + _name, entry_point="sapps:Env", kwargs={"env_id": _name})

@@ -1,0 +1,210 @@
+// The `sapps._sapps` extension: sapps's envs for Python (pybind11). The Gymnasium layer, the env
+// ids and the space objects are Python (python/sapps/__init__.py); this file only moves numbers.
+//
+//  Env(preset, overrides, config_dir, stack)   one env:  reset(seed) -> (obs, info), step(a) -> 5-tuple
+//  VectorEnv(preset, overrides, config_dir, n, threads, stack)
+//      step(actions) -> (obs, rewards, terminated, truncated, infos): obs, rewards and the flags are
+//      numpy views of buffers this object owns (no copy), rewritten in place by the next step; ended
+//      envs are reset at once (autoreset) and infos[i]["final_observation"] holds their last obs.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "envs/env_presets.hpp"
+#include "envs/vector_env.hpp"
+
+namespace py = pybind11;
+using namespace sapps;
+
+namespace {
+
+py::dict info_dict(const Info& info) {
+  py::dict d;
+  for (const auto& [key, value] : info.items()) d[py::str(key)] = value;
+  return d;
+}
+
+py::array_t<double> copy_array(const std::vector<double>& v) {
+  py::array_t<double> a(py::ssize_t(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+// An action from Python: a 1-D float array of the right size with finite values (ValueError otherwise,
+// naming the index, before the env is touched).
+std::vector<double> read_action(const py::handle& action, int size, int row = -1) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(action);
+  if (!a) throw py::value_error("action must be a sequence of numbers");
+  const std::string where = row >= 0 ? "env " + std::to_string(row) + ": " : "";
+  if (a.ndim() > 1 || a.size() != size)
+    throw py::value_error(where + "action has " + std::to_string(a.size()) + " values, expected " + std::to_string(size));
+  std::vector<double> v(a.data(), a.data() + a.size());
+  for (int i = 0; i < size; ++i)
+    if (!std::isfinite(v[size_t(i)])) {
+      std::ostringstream msg;
+      msg << where << "action[" << i << "] = " << v[size_t(i)] << " is not finite";
+      throw py::value_error(msg.str());
+    }
+  return v;
+}
+
+py::dict box_dict(const Box& b) {
+  py::dict d;
+  d["shape"] = py::tuple(py::cast(b.shape));
+  d["low"] = copy_array(b.low);
+  d["high"] = copy_array(b.high);
+  d["dtype"] = b.dtype;
+  return d;
+}
+
+class PyEnv {
+ public:
+  PyEnv(const std::string& preset, const std::vector<std::string>& overrides, const std::string& config_dir, int stack)
+      : p_(make_preset_env(preset, overrides, config_dir, 0, stack)) {}
+
+  py::tuple reset(std::optional<uint64_t> seed) {
+    std::vector<double> obs;
+    Info info;
+    p_.env->reset(seed, obs, info);
+    return py::make_tuple(copy_array(obs), info_dict(info));
+  }
+
+  py::tuple step(const py::handle& action) {
+    const std::vector<double> a = read_action(action, p_.env->action_space().size());
+    p_.env->step(a, t_);
+    return py::make_tuple(copy_array(t_.obs), t_.reward, t_.terminated, t_.truncated, info_dict(t_.info));
+  }
+
+  py::dict observation_space() const { return box_dict(p_.env->observation_space()); }
+  py::dict action_space() const { return box_dict(p_.env->action_space()); }
+  const std::string& kind() const { return p_.kind; }
+  uint64_t preset_seed() const { return p_.seed; }
+
+ private:
+  PresetEnv p_;
+  Transition t_;
+};
+
+class PyVectorEnv {
+ public:
+  PyVectorEnv(const std::string& preset, const std::vector<std::string>& overrides, const std::string& config_dir, int n,
+              int threads, int stack) {
+    if (n < 1 || n > 4096) throw ConfigError("num_envs", "must be in [1, 4096], got " + std::to_string(n));
+    std::vector<std::unique_ptr<Env>> envs;
+    for (int i = 0; i < n; ++i) {
+      PresetEnv p = make_preset_env(preset, overrides, config_dir, i, stack);
+      kind_ = p.kind;
+      envs.push_back(std::move(p.env));
+    }
+    envs_ = std::make_unique<VectorEnv>(std::move(envs), threads);
+    obs_dim_ = envs_->observation_space().size();
+    act_dim_ = envs_->action_space().size();
+    obs_.resize(size_t(n) * obs_dim_);
+    rewards_.resize(size_t(n));
+    terminated_.resize(size_t(n));
+    truncated_.resize(size_t(n));
+  }
+
+  int size() const { return envs_->size(); }
+
+  // Views of this object's buffers: valid while it lives (each holds a reference to it).
+  py::array obs_view(py::object self) {
+    return py::array_t<double>({py::ssize_t(size()), py::ssize_t(obs_dim_)}, obs_.data(), self);
+  }
+  py::array rewards_view(py::object self) { return py::array_t<double>({py::ssize_t(size())}, rewards_.data(), self); }
+  py::array terminated_view(py::object self) {
+    return py::array(py::dtype("bool"), {py::ssize_t(size())}, {py::ssize_t(1)}, terminated_.data(), self);
+  }
+  py::array truncated_view(py::object self) {
+    return py::array(py::dtype("bool"), {py::ssize_t(size())}, {py::ssize_t(1)}, truncated_.data(), self);
+  }
+
+  py::tuple reset(py::object self, std::optional<uint64_t> seed) {
+    std::vector<double> obs;
+    std::vector<Info> infos;
+    envs_->reset(seed, obs, infos);
+    std::copy(obs.begin(), obs.end(), obs_.begin());
+    py::list info_list;
+    for (const Info& i : infos) info_list.append(info_dict(i));
+    return py::make_tuple(obs_view(self), info_list);
+  }
+
+  py::tuple step(py::object self, const py::handle& actions) {
+    const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(actions);
+    if (!a || a.ndim() != 2 || a.shape(0) != size() || a.shape(1) != act_dim_)
+      throw py::value_error("actions must have shape (" + std::to_string(size()) + ", " + std::to_string(act_dim_) + ")");
+    for (int i = 0; i < size(); ++i) read_action(py::array_t<double>(act_dim_, a.data() + size_t(i) * act_dim_), act_dim_, i);
+    std::vector<double> flat(a.data(), a.data() + a.size());
+    {
+      py::gil_scoped_release release;  // the envs step on the pool's threads
+      envs_->step(flat, vs_);
+    }
+    std::copy(vs_.obs.begin(), vs_.obs.end(), obs_.begin());
+    py::list infos;
+    for (int i = 0; i < size(); ++i) {
+      rewards_[size_t(i)] = vs_.rewards[size_t(i)];
+      terminated_[size_t(i)] = vs_.terminated[size_t(i)];
+      truncated_[size_t(i)] = vs_.truncated[size_t(i)];
+      py::dict d = info_dict(vs_.infos[size_t(i)]);
+      if (vs_.terminated[size_t(i)] || vs_.truncated[size_t(i)]) d["final_observation"] = copy_array(vs_.final_obs[size_t(i)]);
+      infos.append(d);
+    }
+    return py::make_tuple(obs_view(self), rewards_view(self), terminated_view(self), truncated_view(self), infos);
+  }
+
+  py::dict observation_space() const { return box_dict(envs_->observation_space()); }
+  py::dict action_space() const { return box_dict(envs_->action_space()); }
+  const std::string& kind() const { return kind_; }
+
+ private:
+  std::unique_ptr<VectorEnv> envs_;
+  VectorStep vs_;
+  int obs_dim_ = 0, act_dim_ = 0;
+  std::string kind_;
+  std::vector<double> obs_, rewards_;
+  std::vector<uint8_t> terminated_, truncated_;  // numpy bool is one byte
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_sapps, m) {
+  m.doc() = "sapps envs (C++): use the sapps package (sapps.make, sapps.make_vec), not this module";
+  // sapps's errors: bad input is ValueError (as Gymnasium users expect), files FileNotFoundError-like OSError.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const ConfigError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const InputError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const FileError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    }
+  });
+  py::class_<PyEnv>(m, "Env")
+      .def(py::init<const std::string&, const std::vector<std::string>&, const std::string&, int>(), py::arg("preset"),
+           py::arg("overrides"), py::arg("config_dir"), py::arg("stack") = 0)
+      .def("reset", &PyEnv::reset, py::arg("seed") = py::none())
+      .def("step", &PyEnv::step, py::arg("action"))
+      .def_property_readonly("observation_space", &PyEnv::observation_space)
+      .def_property_readonly("action_space", &PyEnv::action_space)
+      .def_property_readonly("kind", &PyEnv::kind)
+      .def_property_readonly("preset_seed", &PyEnv::preset_seed);
+  py::class_<PyVectorEnv>(m, "VectorEnv")
+      .def(py::init<const std::string&, const std::vector<std::string>&, const std::string&, int, int, int>(),
+           py::arg("preset"), py::arg("overrides"), py::arg("config_dir"), py::arg("num_envs"), py::arg("threads") = 1,
+           py::arg("stack") = 0)
+      .def("reset", [](py::object self, std::optional<uint64_t> seed) { return self.cast<PyVectorEnv&>().reset(self, seed); },
+           py::arg("seed") = py::none())
+      .def("step", [](py::object self, const py::handle& a) { return self.cast<PyVectorEnv&>().step(self, a); },
+           py::arg("actions"))
+      .def_property_readonly("num_envs", &PyVectorEnv::size)
+      .def_property_readonly("observation_space", &PyVectorEnv::observation_space)
+      .def_property_readonly("action_space", &PyVectorEnv::action_space)
+      .def_property_readonly("kind", &PyVectorEnv::kind);
+}
