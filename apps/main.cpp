@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   cli::add_demo_command(app);
   cli::add_train_commands(app);
   cli::add_pipeline_command(app);
+  cli::add_sweep_command(app);
   cli::add_deploy_commands(app);
   cli::add_report_command(app);
   try {

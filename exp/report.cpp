@@ -33,19 +33,20 @@ struct Run {
   int64_t steps = 0;
   double wall_s = 0;
   uint64_t seed = 0;
-  std::string stage;  // "2_real" for a stage of a `sapps pipeline` folder, else ""
+  std::string variant;  // "pipeline 2_real" for a pipeline's stage, "sweep ppo.lr=1e-3" for a sweep's grid point, else ""
 };
 
 // AO: mode (and the algorithm when not PPO), velocity, r0. Other envs: their name (and the algorithm),
 // velocity and r0 -1. So PPO+SAPPS and SAC+SAPPS never share a row.
 using ExperimentKey = std::tuple<std::string, double, double>;
 
-// A pipeline's stages are experiments of their own, in stage order: "pipeline 2_real: plant".
-ExperimentKey experiment_of(const TrainConfig& c, const std::string& stage) {
+// A pipeline's stages and a sweep's grid points are experiments of their own: "pipeline 2_real: plant",
+// "sweep ppo.lr=1e-3: quadcopter".
+ExperimentKey experiment_of(const TrainConfig& c, const std::string& variant) {
   const std::string algo = (c.train.algorithm == "ppo" ? "" : " " + c.train.algorithm);
-  if (!stage.empty()) {
+  if (!variant.empty()) {
     ExperimentKey k = experiment_of(c, "");
-    std::get<0>(k) = "pipeline " + stage + ": " + std::get<0>(k);
+    std::get<0>(k) = variant + ": " + std::get<0>(k);
     return k;
   }
   if (c.env.kind == "plant") return {"plant" + algo, -1.0, -1.0};
@@ -236,7 +237,9 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     run.path = f.string();
     run.config = load_train_config((f / "config.toml").string(), {}, config_dir);
     read_result(result.string(), run);
-    if (fs::is_regular_file(f.parent_path() / "pipeline.json")) run.stage = f.filename().string();
+    if (fs::is_regular_file(f.parent_path() / "pipeline.json")) run.variant = "pipeline " + f.filename().string();
+    if (fs::is_regular_file(f.parent_path().parent_path() / "sweep.json"))
+      run.variant = "sweep " + f.parent_path().filename().string();
     runs.push_back(std::move(run));
   }
   if (runs.empty()) {
@@ -250,7 +253,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
   std::map<ExperimentKey, std::map<std::pair<size_t, std::string>, std::vector<const Run*>>> groups;
   for (const auto& r : runs) {
     const std::string& kind = r.config.regulariser.kind;
-    groups[experiment_of(r.config, r.stage)][{method_rank(kind), kind}].push_back(&r);
+    groups[experiment_of(r.config, r.variant)][{method_rank(kind), kind}].push_back(&r);
   }
 
   for (const auto& [key, methods] : groups) {
