@@ -67,7 +67,8 @@ sapps_floor(sapps_rl rl sapps_envs sapps_deploy ${TORCH_LIBRARIES})
 set_source_files_properties(${CMAKE_SOURCE_DIR}/rl/adam_kernel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only
 # read configs do not load it (Torch's CMake forces libtorch_cpu into every binary that links it).
-set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp ${CMAKE_SOURCE_DIR}/exp/report.cpp)
+set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp ${CMAKE_SOURCE_DIR}/exp/report.cpp
+                    ${CMAKE_SOURCE_DIR}/exp/tensorboard_writer.cpp)
 add_library(sapps_exp_config STATIC ${exp_config_srcs})
 target_include_directories(sapps_exp_config PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(sapps_exp_config PUBLIC sapps_envs)

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,6 +18,7 @@
 #include "envs/ao_env.hpp"
 #include "envs/frame_stack.hpp"
 #include "exp/train_config_io.hpp"
+#include "exp/tensorboard_writer.hpp"
 #include "exp/train_envs.hpp"
 #include "rl/offpolicy.hpp"
 #include "rl/smoothness.hpp"
@@ -87,9 +89,32 @@ std::string csv_line(const nlohmann::json& j) {
   return s + "\n";
 }
 
+double unix_seconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// A record's numbers as TensorBoard scalars: train/return, test/coupling_mean, loss/vf, ...
+std::vector<std::pair<std::string, double>> tensorboard_scalars(const nlohmann::json& j) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& [k, v] : j.items()) {
+    if (!v.is_number() || k == "epoch" || k == "steps" || k == "wall_s") continue;
+    std::string tag = k;
+    for (const char* prefix : {"train_", "test_", "loss_"})
+      if (k.rfind(prefix, 0) == 0) tag = std::string(prefix, std::strlen(prefix) - 1) + "/" + k.substr(std::strlen(prefix));
+    if (k == "entropy") tag = "loss/entropy";
+    if (k == "lipsnet_k") tag = "lipsnet/k";
+    if (k == "steps_per_s") tag = "speed/steps_per_s";
+    out.push_back({tag, v.get<double>()});
+  }
+  return out;
+}
+
+// metrics.jsonl, metrics.csv and the TensorBoard event file, all three rewritten from the kept
+// records on --resume.
 class EpochLogs {
  public:
-  EpochLogs(const std::string& dir, bool resume, int resume_epoch) : dir_(dir) {
+  EpochLogs(const std::string& dir, bool resume, int resume_epoch)
+      : dir_(dir), events_(dir + "/events.out.tfevents.sapps", unix_seconds()) {
     std::vector<nlohmann::json> kept;
     if (resume && resume_epoch >= 0) trim_logs(dir, resume_epoch, kept);
     std::string jsonl, csv;
@@ -100,15 +125,18 @@ class EpochLogs {
     write_file_atomically(dir + "/metrics.csv", csv);
     jsonl_.open(dir + "/metrics.jsonl", std::ios::app);
     csv_.open(dir + "/metrics.csv", std::ios::app);
+    for (const auto& j : kept) events_.scalars(j.value("steps", int64_t(0)), unix_seconds(), tensorboard_scalars(j));
   }
   void write(const nlohmann::json& j) {
     jsonl_ << j.dump() << "\n" << std::flush;
     csv_ << csv_line(j) << std::flush;
+    events_.scalars(j.value("steps", int64_t(0)), unix_seconds(), tensorboard_scalars(j));
   }
 
  private:
   std::string dir_;
   std::ofstream jsonl_, csv_;
+  TensorBoardWriter events_;
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/tfevents_reader.hpp"
 
 namespace {
 
@@ -192,6 +193,21 @@ TEST(TrainCli, QuadcopterPresetTrainsAndEvaluates) {
 
 // The quadcopter preset with the reference's settings learns to climb to 1 m and hold: hovering at the
 // start height scores about −90, the best climb-and-hold about −21.
+// The run's TensorBoard file holds one event per epoch record, with its numbers as scalars.
+TEST(TrainCli, TensorBoardEventsMatchTheJsonl) {
+  const std::string a = fresh_dir("tb");
+  ASSERT_EQ(run_cli("train --config quadcopter/ppo --set train.total_steps=30000 --seed 3 --out " + a).code, 0);
+  const auto events = sapps::test::read_tfevents(a + "/events.out.tfevents.sapps");
+  const auto recs = records(a);
+  ASSERT_EQ(events.size(), recs.size() + 1);  // the file_version event first
+  EXPECT_EQ(events[0].file_version, "brain.Event:2");
+  for (size_t k = 0; k < recs.size(); ++k) {
+    EXPECT_EQ(events[k + 1].step, recs[k]["steps"].get<int64_t>());
+    EXPECT_EQ(events[k + 1].scalars.at("test/return"), float(recs[k]["test_return"].get<double>()));
+    if (k > 0) EXPECT_EQ(events[k + 1].scalars.at("loss/vf"), float(recs[k]["loss_vf"].get<double>()));
+  }
+}
+
 TEST(TrainCli, QuadcopterPpoLearnsToHover) {
   const std::string a = fresh_dir("quad_learn");
   const auto r = run_cli("train --config quadcopter/ppo --set train.total_steps=200000 --seed 0 --out " + a);
