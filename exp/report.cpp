@@ -271,6 +271,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
         m.push_back(r->metrics);
         wall.push_back(r->wall_s);
         row.seeds.push_back(r->seed);
+        row.runs.push_back(r->path);
         row.steps = std::min(row.steps, r->steps);
         experiment_seeds.insert(r->seed);
         if (!first || r->path < first->path) first = r;
@@ -353,6 +354,7 @@ nlohmann::json report_json(const ReportTable& t) {
                         {r.reference ? "controller" : "kind", r.kind},
                         {"n", r.n},
                         {"seeds", r.seeds},
+                        {"runs", r.runs},
                         {"coupling_mean", num(r.coupling.mean)},
                         {"coupling_std", num(r.coupling.std)},
                         {"action_fluctuation_mean", num(r.action_fluctuation.mean)},

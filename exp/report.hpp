@@ -56,6 +56,7 @@ struct ReportRow {
   bool reference = false;
   int n = 0;                // runs (method rows) or distinct seeds (reference rows)
   std::vector<uint64_t> seeds;
+  std::vector<std::string> runs;  // method rows: the run folders, in path order
   MeanStd coupling, action_fluctuation, return_mean, sm;
   int64_t steps = -1;       // method rows: fewest env steps of its runs; -1 for references
   double wall_s = std::numeric_limits<double>::quiet_NaN();  // method rows: mean training time

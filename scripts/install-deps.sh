@@ -10,7 +10,7 @@ packages=(
   libtorch-dev libgloo-dev libopenblas0-pthread
   libmujoco-dev libqhull-dev
   clang-14 libclang-rt-14-dev
-  pybind11-dev python3-dev python3-numpy
+  pybind11-dev python3-dev python3-numpy python3-matplotlib
 )
 missing=()
 for p in "${packages[@]}"; do
