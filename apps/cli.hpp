@@ -37,6 +37,7 @@ void add_demo_command(CLI::App& app);
 void add_train_commands(CLI::App& app);
 void add_pipeline_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
+void add_tune_command(CLI::App& app);
 // After add_bench_commands (it adds `bench policy`).
 void add_deploy_commands(CLI::App& app);
 void add_report_command(CLI::App& app);

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   cli::add_train_commands(app);
   cli::add_pipeline_command(app);
   cli::add_sweep_command(app);
+  cli::add_tune_command(app);
   cli::add_deploy_commands(app);
   cli::add_report_command(app);
   try {

@@ -10,7 +10,7 @@ packages=(
   libtorch-dev libgloo-dev libopenblas0-pthread
   libmujoco-dev libqhull-dev
   clang-14 libclang-rt-14-dev
-  pybind11-dev python3-dev python3-numpy python3-matplotlib
+  pybind11-dev python3-dev python3-numpy python3-matplotlib python3-optuna
 )
 missing=()
 for p in "${packages[@]}"; do
