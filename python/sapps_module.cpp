@@ -4,12 +4,14 @@
 //  Env(preset, overrides, config_dir, stack)   one env:  reset(seed) -> (obs, info), step(a) -> 5-tuple
 //  VectorEnv(preset, overrides, config_dir, n, threads, stack)
 //      step(actions) -> (obs, rewards, terminated, truncated, infos): obs, rewards and the flags are
-//      numpy views of buffers this object owns (no copy), rewritten in place by the next step; ended
-//      envs are reset at once (autoreset) and infos[i]["final_observation"] holds their last obs.
+//      numpy views of buffers this object owns (no copy), rewritten in place by the next step; infos
+//      is a dict of arrays; ended envs are reset at once (autoreset) and infos["final_observation"]
+//      holds their last observations (infos["_final_observation"] the mask).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -26,6 +28,22 @@ namespace {
 py::dict info_dict(const Info& info) {
   py::dict d;
   for (const auto& [key, value] : info.items()) d[py::str(key)] = value;
+  return d;
+}
+
+// The infos of N envs as one dict: key → array of N values (NaN where an env lacks the key), keys in
+// the order the envs first give them.
+py::dict info_arrays(const std::vector<Info>& infos) {
+  std::vector<std::string> keys;
+  for (const Info& info : infos)
+    for (const auto& kv : info.items())
+      if (std::find(keys.begin(), keys.end(), kv.first) == keys.end()) keys.push_back(kv.first);
+  py::dict d;
+  for (const std::string& k : keys) {
+    py::array_t<double> a(py::ssize_t(infos.size()));
+    for (size_t i = 0; i < infos.size(); ++i) a.mutable_data()[i] = infos[i].has(k) ? infos[i].get(k) : std::nan("");
+    d[py::str(k)] = a;
+  }
   return d;
 }
 
@@ -129,9 +147,7 @@ class PyVectorEnv {
     std::vector<Info> infos;
     envs_->reset(seed, obs, infos);
     std::copy(obs.begin(), obs.end(), obs_.begin());
-    py::list info_list;
-    for (const Info& i : infos) info_list.append(info_dict(i));
-    return py::make_tuple(obs_view(self), info_list);
+    return py::make_tuple(obs_view(self), info_arrays(infos));
   }
 
   py::tuple step(py::object self, const py::handle& actions) {
@@ -145,14 +161,25 @@ class PyVectorEnv {
       envs_->step(flat, vs_);
     }
     std::copy(vs_.obs.begin(), vs_.obs.end(), obs_.begin());
-    py::list infos;
+    bool any_end = false;
     for (int i = 0; i < size(); ++i) {
       rewards_[size_t(i)] = vs_.rewards[size_t(i)];
       terminated_[size_t(i)] = vs_.terminated[size_t(i)];
       truncated_[size_t(i)] = vs_.truncated[size_t(i)];
-      py::dict d = info_dict(vs_.infos[size_t(i)]);
-      if (vs_.terminated[size_t(i)] || vs_.truncated[size_t(i)]) d["final_observation"] = copy_array(vs_.final_obs[size_t(i)]);
-      infos.append(d);
+      any_end = any_end || vs_.terminated[size_t(i)] || vs_.truncated[size_t(i)];
+    }
+    py::dict infos = info_arrays(vs_.infos);
+    if (any_end) {
+      // Gymnasium's layout: an object array of the ended envs' last observations (None elsewhere) and its mask.
+      py::array_t<bool> mask(static_cast<py::ssize_t>(size()));
+      py::list finals;
+      for (int i = 0; i < size(); ++i) {
+        const bool ended = vs_.terminated[size_t(i)] || vs_.truncated[size_t(i)];
+        mask.mutable_data()[i] = ended;
+        finals.append(ended ? py::object(copy_array(vs_.final_obs[size_t(i)])) : py::object(py::none()));
+      }
+      infos["final_observation"] = py::module_::import("numpy").attr("array")(finals, py::arg("dtype") = "object");
+      infos["_final_observation"] = mask;
     }
     return py::make_tuple(obs_view(self), rewards_view(self), terminated_view(self), truncated_view(self), infos);
   }

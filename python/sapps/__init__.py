@@ -152,26 +152,11 @@ class VectorEnv:
                                 shape=(n,) + sa.shape, dtype=np.float64)
         self.metadata = {"autoreset_mode": "same-step"}
 
-    @staticmethod
-    def _infos(list_of_dicts):
-        keys = sorted({k for d in list_of_dicts for k in d if k != "final_observation"})
-        out = {k: np.array([d.get(k, np.nan) for d in list_of_dicts]) for k in keys}
-        ended = np.array(["final_observation" in d for d in list_of_dicts])
-        if ended.any():
-            finals = np.empty(len(list_of_dicts), dtype=object)
-            for i, d in enumerate(list_of_dicts):
-                finals[i] = d.get("final_observation")
-            out["final_observation"] = finals
-            out["_final_observation"] = ended
-        return out
-
     def reset(self, *, seed=None, options=None):
-        obs, infos = self._envs.reset(None if seed is None else int(seed))
-        return obs, self._infos(infos)
+        return self._envs.reset(None if seed is None else int(seed))
 
     def step(self, actions):
-        obs, rewards, terminated, truncated, infos = self._envs.step(np.asarray(actions, dtype=np.float64))
-        return obs, rewards, terminated, truncated, self._infos(infos)
+        return self._envs.step(np.asarray(actions, dtype=np.float64))
 
     def close(self):
         self._envs = None
