@@ -65,6 +65,14 @@ void run(benchmark::State& state, const PolicyModel& m) {
 void BM_PolicyActAo(benchmark::State& state) { run(state, ao_actor(int(state.range(0)))); }
 BENCHMARK(BM_PolicyActAo)->Arg(320)->Arg(160)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// LipsNet-G on the same actor: the combiner's Jacobian norm in closed form (two F×F products, F = 213).
+void BM_PolicyActAoLipsNet(benchmark::State& state) {
+  PolicyModel m = ao_actor(320);
+  m.lipsnet = LipsNetKind::global, m.lipsnet_eps = 1e-4f, m.lipsnet_k = 1.0f;
+  run(state, m);
+}
+BENCHMARK(BM_PolicyActAoLipsNet)->Unit(benchmark::kMicrosecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
 void BM_PolicyActQuadcopter(benchmark::State& state) { run(state, quadcopter_actor()); }
 BENCHMARK(BM_PolicyActQuadcopter)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 

@@ -113,7 +113,10 @@ Policy::Policy(const PolicyModel& m)
       case LayerGroup::act_head: act_head_.push_back(pack(l)); break;
       case LayerGroup::combiner: combiner_.push_back(pack(l)); break;
       case LayerGroup::mean: mean_layer_ = pack(l); break;
+      case LayerGroup::k_net: k_net_.push_back(pack(l)); break;
+      case LayerGroup::k_out: k_out_.push_back(pack(l)); break;
     }
+    if (l.group == LayerGroup::combiner) comb_w_.push_back(aligned(l.weight));
   }
   const int state = kind_ == PolicyKind::ao ? stack_ * (obs_dim_ + action_dim_) : obs_dim_;
   state_.assign(size_t(state), 0.0f);
@@ -125,6 +128,78 @@ Policy::Policy(const PolicyModel& m)
   // ao: the heads' outputs side by side (each layer writes its padded width, hence the room).
   joined_.assign(2 * widest, 0.0f);
   mean_.assign(size_t(mean_layer_.padded), 0.0f);
+  lipsnet_ = m.lipsnet, lipsnet_eps_ = m.lipsnet_eps, lipsnet_k_ = m.lipsnet_k;
+  if (lipsnet_ != LipsNetKind::none) {
+    size_t f = 0;
+    for (const Layer& l : combiner_) {
+      comb_y_.emplace_back(size_t(l.padded), 0.0f);
+      f = std::max(f, size_t(l.out));
+    }
+    // G = W1·W1ᵀ (F1 × F1): ‖J‖_F² = Σ (P·G) ⊙ P with P = D_n W_n ... W_2 D_1 (what rl/networks.cpp computes).
+    const Layer& first = combiner_.front();
+    const float* w1 = comb_w_.front().data();
+    gram_.assign(size_t(first.out) * first.out, 0.0f);
+    for (int a = 0; a < first.out; ++a)
+      for (int b = 0; b < first.out; ++b) {
+        float sum = 0;
+        for (int k = 0; k < first.in; ++k) sum += w1[size_t(a) * first.in + k] * w1[size_t(b) * first.in + k];
+        gram_[size_t(a) * first.out + b] = sum;
+      }
+    p_.assign(f * f, 0.0f);
+    p2_.assign(f * f, 0.0f);
+    q_.assign(f, 0.0f);  // one row of P·G at a time
+  }
+}
+
+float Policy::combiner_jacobian_norm() {
+  const int n = int(combiner_.size());
+  // P = D_n W_n (rows of W_n where layer n's output is positive), F_n × F_{n-1}; for n = 1, P = D_1.
+  int rows = combiner_.back().out, cols;
+  const auto mask = [&](int layer, int i) { return comb_y_[size_t(layer)][size_t(i)] > 0.0f; };
+  if (n == 1) {
+    cols = rows;
+    std::fill(p_.begin(), p_.begin() + size_t(rows) * cols, 0.0f);
+    for (int i = 0; i < rows; ++i) p_[size_t(i) * cols + i] = mask(0, i) ? 1.0f : 0.0f;
+  } else {
+    cols = combiner_.back().in;
+    const float* w = comb_w_.back().data();
+    for (int i = 0; i < rows; ++i)
+      for (int j = 0; j < cols; ++j) p_[size_t(i) * cols + j] = mask(n - 1, i) ? w[size_t(i) * cols + j] : 0.0f;
+    // P ← (P·D_k)·W_k for k = n−1 .. 2, in axpy form (a row of W_k per nonzero P entry).
+    for (int k = n - 2; k >= 1; --k) {
+      const int next = combiner_[size_t(k)].in;
+      const float* wk = comb_w_[size_t(k)].data();
+      for (int i = 0; i < rows; ++i) {
+        float* out = p2_.data() + size_t(i) * next;
+        std::fill(out, out + next, 0.0f);
+        for (int j = 0; j < cols; ++j) {
+          const float pij = p_[size_t(i) * cols + j];
+          if (pij == 0.0f || !mask(k, j)) continue;
+          const float* wrow = wk + size_t(j) * next;
+          for (int c = 0; c < next; ++c) out[c] += pij * wrow[c];
+        }
+      }
+      std::swap(p_, p2_);
+      cols = next;
+    }
+    for (int i = 0; i < rows; ++i)  // ·D_1
+      for (int j = 0; j < cols; ++j)
+        if (!mask(0, j)) p_[size_t(i) * cols + j] = 0.0f;
+  }
+  // ‖J‖² = Σ_ij (P·G)_ij P_ij.
+  double sq = 0;
+  for (int i = 0; i < rows; ++i) {
+    float* qi = q_.data();
+    std::fill(qi, qi + cols, 0.0f);
+    for (int j = 0; j < cols; ++j) {
+      const float pij = p_[size_t(i) * cols + j];
+      if (pij == 0.0f) continue;
+      const float* g = gram_.data() + size_t(j) * cols;
+      for (int c = 0; c < cols; ++c) qi[c] += pij * g[c];
+    }
+    for (int c = 0; c < cols; ++c) sq += double(qi[c]) * double(p_[size_t(i) * cols + c]);
+  }
+  return float(std::sqrt(std::max(sq, 1e-30)));
 }
 
 void Policy::reset() { fresh_ = true; }
@@ -157,7 +232,23 @@ void Policy::act(const double* obs, double* action) {
     run(obs_head_, s, joined_.data());
     run(act_head_, s + size_t(stack_) * O, head_.data());
     std::copy(head_.data(), head_.data() + act_head_.back().out, joined_.data() + obs_head_.back().out);
-    run(combiner_, joined_.data(), features_.data());
+    if (lipsnet_ == LipsNetKind::none) {
+      run(combiner_, joined_.data(), features_.data());
+    } else {
+      // Every combiner layer's output is kept: its signs are the Jacobian's masks.
+      const float* in = joined_.data();
+      for (size_t k = 0; k < combiner_.size(); ++k) forward(combiner_[k], in, comb_y_[k].data()), in = comb_y_[k].data();
+      float k = lipsnet_k_;
+      if (lipsnet_ == LipsNetKind::local) {
+        run(k_net_, joined_.data(), head_.data());
+        forward(k_out_.front(), head_.data(), mean_.data());  // mean_ as scratch: one value
+        const float z = mean_[0];
+        k = z > 20.0f ? z : std::log1p(std::exp(z));  // softplus, with torch's threshold
+      }
+      const float scale = k / (combiner_jacobian_norm() + lipsnet_eps_);
+      const AlignedVector<float>& f = comb_y_.back();
+      for (int i = 0; i < combiner_.back().out; ++i) features_[size_t(i)] = std::tanh(scale * f[size_t(i)]);
+    }
   }
   const float* features = features_.data();
   forward(mean_layer_, features, mean_.data());

@@ -46,6 +46,8 @@ class Policy {
     AlignedVector<float> panels, bias;
   };
   static Layer pack(const DenseLayer& l);
+  // LipsNet: ‖∂f/∂x‖_F of the combiner f at its input, from the masks of its layers' outputs.
+  float combiner_jacobian_norm();
   static void forward(const Layer& l, const float* x, float* y);
   void run(const std::vector<Layer>& layers, const float* x, float* y);
 
@@ -53,7 +55,12 @@ class Policy {
   int obs_dim_, action_dim_, stack_;
   float max_action_;
   AlignedVector<float> obs_offset_, obs_scale_, low_, high_;
-  std::vector<Layer> trunk_, obs_head_, act_head_, combiner_;
+  std::vector<Layer> trunk_, obs_head_, act_head_, combiner_, k_net_, k_out_;
+  // LipsNet: the combiner's weights row-major, each layer's output, W1·W1ᵀ, and F×F work matrices.
+  LipsNetKind lipsnet_ = LipsNetKind::none;
+  float lipsnet_eps_ = 0, lipsnet_k_ = 0;
+  std::vector<AlignedVector<float>> comb_w_, comb_y_;
+  AlignedVector<float> gram_, p_, p2_, q_;
   Layer mean_layer_;
   AlignedVector<float> state_, last_action_, ping_, pong_, head_, joined_, features_, mean_;
   bool fresh_ = true;

@@ -31,6 +31,8 @@ const char* group_name(LayerGroup g) {
     case LayerGroup::act_head: return "act_head";
     case LayerGroup::combiner: return "combiner";
     case LayerGroup::mean: return "mean";
+    case LayerGroup::k_net: return "k_net";
+    case LayerGroup::k_out: return "k_out";
   }
   return "?";
 }
@@ -119,11 +121,19 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
     bad(name, std::to_string(m.layers.size()) + " layers (1 to " + std::to_string(kMaxLayers) + " allowed)");
 
   // Groups in order, each non-empty, the mean layer last; every layer's input is the previous one's output.
-  const std::vector<LayerGroup> order = ao ? std::vector<LayerGroup>{LayerGroup::obs_head, LayerGroup::act_head,
-                                                                      LayerGroup::combiner, LayerGroup::mean}
-                                           : std::vector<LayerGroup>{LayerGroup::trunk, LayerGroup::mean};
+  const bool lips = m.lipsnet != LipsNetKind::none, local = m.lipsnet == LipsNetKind::local;
+  if (m.lipsnet != LipsNetKind::none && m.lipsnet != LipsNetKind::global && !local)
+    bad(name, "unknown LipsNet kind " + std::to_string(uint32_t(m.lipsnet)));
+  if (lips && !ao) bad(name, "LipsNet needs an ao policy (it wraps the combiner)");
+  if (lips && !(std::isfinite(m.lipsnet_eps) && m.lipsnet_eps > 0)) bad(name, "lipsnet eps must be finite and > 0");
+  if (m.lipsnet == LipsNetKind::global && !(std::isfinite(m.lipsnet_k) && m.lipsnet_k > 0))
+    bad(name, "lipsnet K must be finite and > 0");
+  std::vector<LayerGroup> order = ao ? std::vector<LayerGroup>{LayerGroup::obs_head, LayerGroup::act_head, LayerGroup::combiner}
+                                     : std::vector<LayerGroup>{LayerGroup::trunk};
+  if (local) order.push_back(LayerGroup::k_net), order.push_back(LayerGroup::k_out);
+  order.push_back(LayerGroup::mean);
   size_t previous = 0;
-  int obs_head_out = 0, act_head_out = 0, prev_out = 0;
+  int obs_head_out = 0, act_head_out = 0, prev_out = 0, features = 0;
   for (size_t i = 0; i < m.layers.size(); ++i) {
     const DenseLayer& l = m.layers[i];
     const std::string at = "layer " + std::to_string(i) + " (" + group_name(l.group) + ")";
@@ -143,7 +153,9 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
         case LayerGroup::obs_head: want_in = m.stack * m.obs_dim; break;
         case LayerGroup::act_head: want_in = m.stack * m.action_dim; break;
         case LayerGroup::combiner: want_in = obs_head_out + act_head_out; break;
-        case LayerGroup::mean: want_in = prev_out; break;
+        case LayerGroup::k_net: want_in = obs_head_out + act_head_out; break;
+        case LayerGroup::k_out: want_in = prev_out; break;
+        case LayerGroup::mean: want_in = features; break;
       }
     }
     if (l.in != want_in)
@@ -152,15 +164,21 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
       if (l.out != m.action_dim) bad(name, at + ": gives " + std::to_string(l.out) + " values, action_dim is " + std::to_string(m.action_dim));
       if (l.activation != Activation::none) bad(name, at + ": the mean layer has no activation");
       if (i + 1 != m.layers.size()) bad(name, at + ": the mean layer must be the last");
+    } else if (l.group == LayerGroup::k_out) {
+      if (l.out != 1 || l.activation != Activation::none) bad(name, at + ": k_out gives one value, no activation");
+      if (!(i + 1 < m.layers.size() && m.layers[i + 1].group == LayerGroup::mean)) bad(name, at + ": k_out is one layer");
     } else if (l.activation != Activation::relu && l.activation != Activation::tanh) {
       bad(name, at + ": activation must be relu or tanh");
     }
+    if (lips && l.group == LayerGroup::combiner && l.activation != Activation::relu)
+      bad(name, at + ": a LipsNet combiner is a ReLU network (its Jacobian is computed in closed form)");
     if (l.weight.size() != size_t(l.in) * size_t(l.out) || l.bias.size() != size_t(l.out)) bad(name, at + ": weight or bias size");
     if (!all_finite(l.weight) || !all_finite(l.bias)) bad(name, at + ": a weight or bias is NaN or infinite");
     const bool last_of_group = i + 1 == m.layers.size() || m.layers[i + 1].group != l.group;
     if (last_of_group && l.group == LayerGroup::obs_head) obs_head_out = l.out;
     if (last_of_group && l.group == LayerGroup::act_head) act_head_out = l.out;
     prev_out = l.out;  // the heads are parallel: the act head's first layer reads the state (above)
+    if (last_of_group && (l.group == LayerGroup::combiner || l.group == LayerGroup::trunk)) features = l.out;
   }
   if (m.layers.back().group != LayerGroup::mean) bad(name, "the last layer must be the mean layer");
 }
@@ -169,7 +187,7 @@ std::string serialise_policy(const PolicyModel& m) {
   validate_policy(m, "serialise_policy");
   Writer w;
   w.raw(kMagic, 8);
-  w.u32(kPolicyFormatVersion);
+  w.u32(m.lipsnet == LipsNetKind::none ? 1 : 2);
   w.u32(kHeaderBytes);
   w.u64(0);  // file_bytes, filled in below
   w.u32(uint32_t(m.kind));
@@ -179,7 +197,9 @@ std::string serialise_policy(const PolicyModel& m) {
   w.u32(uint32_t(m.layers.size()));
   w.f32(m.max_action);
   w.u32(uint32_t(m.source.size()));
-  for (int i = 0; i < 3; ++i) w.u32(0);
+  w.u32(uint32_t(m.lipsnet));  // version 1: the three reserved words are zero
+  w.f32(m.lipsnet == LipsNetKind::none ? 0.0f : m.lipsnet_eps);
+  w.f32(m.lipsnet == LipsNetKind::global ? m.lipsnet_k : 0.0f);
   w.floats(m.obs_offset);
   w.floats(m.obs_scale);
   w.floats(m.action_low);
@@ -208,8 +228,8 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
   if (std::memcmp(r.p, kMagic, 8) != 0) bad(name, "not a sapps policy file (no SAPPSPOL magic)");
   r.at = 8;
   const uint32_t version = r.u32("the header");
-  if (version != kPolicyFormatVersion)
-    bad(name, "format version " + std::to_string(version) + "; this sapps reads version " + std::to_string(kPolicyFormatVersion));
+  if (version < 1 || version > kPolicyFormatVersion)
+    bad(name, "format version " + std::to_string(version) + "; this sapps reads versions 1 to " + std::to_string(kPolicyFormatVersion));
   if (r.u32("the header") != kHeaderBytes) bad(name, "header size is not 64 bytes");
   const uint64_t file_bytes = r.u64("the header");
   if (file_bytes > size) bad(name, "truncated: " + std::to_string(size) + " of " + std::to_string(file_bytes) + " bytes");
@@ -234,6 +254,12 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
   m.max_action = r.f32("the header");
   const uint32_t source_bytes = r.u32("the header");
   if (source_bytes > kMaxSource) bad(name, "source text over 64 KiB");
+  m.lipsnet = LipsNetKind(r.u32("the header"));
+  m.lipsnet_eps = r.f32("the header");
+  m.lipsnet_k = r.f32("the header");
+  if (version == 1 && (m.lipsnet != LipsNetKind::none || m.lipsnet_eps != 0 || m.lipsnet_k != 0))
+    bad(name, "version 1 with nonzero reserved header words");
+  if (version == 2 && m.lipsnet == LipsNetKind::none) bad(name, "version 2 without a LipsNet block");
   r.at = kHeaderBytes;
   m.obs_offset = r.floats(size_t(m.obs_dim), "obs_offset");
   m.obs_scale = r.floats(size_t(m.obs_dim), "obs_scale");

@@ -11,7 +11,9 @@
 
 namespace sapps {
 
-inline constexpr uint32_t kPolicyFormatVersion = 1;
+// Version 1: plain actors. Version 2 adds LipsNet's Jacobian-normalised combiner (written only for
+// LipsNet actors, so a plain actor's file is still version 1). Readers take both.
+inline constexpr uint32_t kPolicyFormatVersion = 2;
 
 // A policy file is missing, truncated, corrupt, of another version or inconsistent.
 class PolicyFileError : public FileError {
@@ -21,8 +23,13 @@ class PolicyFileError : public FileError {
 
 enum class PolicyKind : uint32_t { mlp = 1, ao = 2 };
 enum class Activation : uint32_t { none = 0, relu = 1, tanh = 2 };
-// Which part of the actor a layer belongs to. mlp: trunk, mean. ao: obs_head, act_head, combiner, mean.
-enum class LayerGroup : uint32_t { trunk = 1, obs_head = 2, act_head = 3, combiner = 4, mean = 5 };
+// Which part of the actor a layer belongs to. mlp: trunk, mean. ao: obs_head, act_head, combiner,
+// (LipsNet-L: k_net, k_out), mean.
+enum class LayerGroup : uint32_t { trunk = 1, obs_head = 2, act_head = 3, combiner = 4, mean = 5, k_net = 6, k_out = 7 };
+// LipsNet (spec §3) on an ao actor's combiner f: y = tanh(K·f(x)/(‖∂f/∂x‖_F + eps)).
+// global: K a constant (LipsNet-G, softplus already applied); local: K = softplus(k_out(k_net(x)))
+// (LipsNet-L), both reading the combiner's input x.
+enum class LipsNetKind : uint32_t { none = 0, global = 1, local = 2 };
 
 struct DenseLayer {
   LayerGroup group = LayerGroup::trunk;
@@ -38,6 +45,9 @@ struct PolicyModel {
   int action_dim = 0;
   int stack = 0;          // ao: frames of observations and of applied actions in the state; mlp: 0
   float max_action = 0;   // μ = max_action·tanh(mean layer) when > 0, else the mean layer itself
+  LipsNetKind lipsnet = LipsNetKind::none;
+  float lipsnet_eps = 0;  // ε of the normalisation
+  float lipsnet_k = 0;    // global: K
   std::vector<float> obs_offset, obs_scale;    // obs_dim each: the network reads (obs − offset)·scale
   std::vector<float> action_low, action_high;  // action_dim each: the env's box, the action is clipped to it
   std::vector<DenseLayer> layers;              // groups in the order above, each group's layers in order

@@ -26,6 +26,13 @@ int main(int argc, char** argv) {
                layer(LayerGroup::combiner, 18, 5, Activation::relu, rng), layer(LayerGroup::mean, 5, 2, Activation::none, rng)};
   ao.source = "seed";
   write_policy_file(dir + "/ao.sapps", ao);
+  PolicyModel lips = ao;  // version 2: LipsNet-L's K-net on the combiner's input
+  lips.lipsnet = LipsNetKind::local, lips.lipsnet_eps = 1e-4f;
+  lips.layers.pop_back();
+  lips.layers.push_back(layer(LayerGroup::k_net, 18, 4, Activation::tanh, rng));
+  lips.layers.push_back(layer(LayerGroup::k_out, 4, 1, Activation::none, rng));
+  lips.layers.push_back(ao.layers.back());
+  write_policy_file(dir + "/lipsnet.sapps", lips);
   PolicyModel mlp;
   mlp.obs_dim = 2, mlp.action_dim = 1;
   mlp.obs_offset.assign(2, 0), mlp.obs_scale.assign(2, 1), mlp.action_low = {-0.2f}, mlp.action_high = {0.2f};

@@ -29,9 +29,6 @@ void add_stack(PolicyModel& m, const DenseStack& s, LayerGroup group) {
 
 PolicyModel export_ppo_policy(const std::string& checkpoint, int state_dim, int action_dim, const PpoRun& run,
                               const std::vector<double>& low, const std::vector<double>& high, const std::string& source) {
-  if (run.regulariser.kind == "lipsnet_g" || run.regulariser.kind == "lipsnet_l")
-    throw InputError(checkpoint + ": a LipsNet actor cannot be exported (policy format version " +
-                     std::to_string(kPolicyFormatVersion) + " has no Jacobian-normalised layer)");
   if (!std::filesystem::exists(checkpoint)) throw FileError(checkpoint + ": checkpoint not found");
   StateLayout layout;
   layout.state_dim = state_dim;
@@ -65,6 +62,24 @@ PolicyModel export_ppo_policy(const std::string& checkpoint, int state_dim, int 
     add_stack(m, t->obs_head, LayerGroup::obs_head);
     add_stack(m, t->act_head, LayerGroup::act_head);
     add_stack(m, t->combiner, LayerGroup::combiner);
+    if (t->lipsnet) {
+      m.lipsnet_eps = float(t->lips_eps);
+      if (t->global_k) {
+        m.lipsnet = LipsNetKind::global;
+        m.lipsnet_k = torch::nn::functional::softplus(t->k_param.detach()).item<float>();
+      } else {
+        m.lipsnet = LipsNetKind::local;
+        add_stack(m, t->k_net, LayerGroup::k_net);
+        DenseLayer k;
+        k.group = LayerGroup::k_out;
+        k.in = int(t->k_out->weight.size(1));
+        k.out = 1;
+        const torch::Tensor w = t->k_out->weight.detach().contiguous(), b = t->k_out->bias.detach().contiguous();
+        k.weight.assign(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
+        k.bias.assign(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
+        m.layers.push_back(std::move(k));
+      }
+    }
   }
   DenseLayer mean;
   mean.group = LayerGroup::mean;

@@ -1,7 +1,7 @@
 #pragma once
 // The actor of a PPO checkpoint as a deploy/ PolicyModel (what `sapps export` writes): the networks
-// of rl/networks.hpp, layer by layer, in float32. LipsNet actors (whose action needs the input
-// Jacobian's norm) are not exportable in format version 1 and give an InputError saying so.
+// of rl/networks.hpp, layer by layer, in float32; LipsNet actors with their K (LipsNet-G's constant or
+// LipsNet-L's K-net) and ε (format version 2).
 // Torch-free header; the implementation is in rl/.
 #include <string>
 #include <vector>

@@ -159,8 +159,10 @@ TEST(PolicyFile, BadFilesAreRefusedWithTheReason) {
   b[0] = 'X';
   expect_refused(b, "not a sapps policy file");
   b = good;
-  b[8] = 2;  // version 2
-  expect_refused(b, "format version 2; this sapps reads version 1");
+  b[8] = 3;  // version 3
+  expect_refused(b, "format version 3; this sapps reads versions 1 to 2");
+  b[8] = 2;  // version 2 is LipsNet's
+  expect_refused(resealed(b), "version 2 without a LipsNet block");
   b = good;
   b[good.size() / 2] ^= 0x10;  // one flipped bit in the weights
   expect_refused(b, "checksum mismatch");
@@ -258,6 +260,60 @@ TEST(PolicyRuntime, NoAllocationAfterConstruction) {
     p.act(obs.data(), action.data());
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+// LipsNet-G and -L: y = tanh(K·f/(‖∂f/∂x‖_F + ε)) with the Jacobian of the combiner f taken here by
+// central differences in double, the runtime's closed form against it.
+TEST(PolicyRuntime, LipsNetMatchesFiniteDifferences) {
+  for (LipsNetKind kind : {LipsNetKind::global, LipsNetKind::local}) {
+    PolicyModel m = ao_model(5, 3, 2, 24, 11);
+    Rng rng(12, 0);
+    m.lipsnet = kind;
+    m.lipsnet_eps = 1e-4f;
+    m.lipsnet_k = 0.7f;
+    const int F = m.layers[5].out, X = m.layers[4].in;
+    if (kind == LipsNetKind::local) {
+      auto mean = m.layers.back();
+      m.layers.pop_back();
+      m.layers.push_back(random_layer(LayerGroup::k_net, X, 10, Activation::tanh, rng));
+      m.layers.push_back(random_layer(LayerGroup::k_out, 10, 1, Activation::none, rng));
+      m.layers.push_back(mean);
+    }
+    ASSERT_NO_THROW(validate_policy(m, "lipsnet"));
+    Policy p(m);
+    std::vector<double> obs(5), action(3);
+    for (double& x : obs) x = rng.normal();
+    p.reset();
+    p.act(obs.data(), action.data());
+    const std::vector<double> state(p.state().begin(), p.state().end());
+    // x = [obs head out, act head out]; f = combiner(x).
+    const size_t ob = size_t(m.stack * m.obs_dim);
+    std::vector<double> x = dense(m.layers, LayerGroup::obs_head, std::vector<double>(state.begin(), state.begin() + long(ob)));
+    const auto a = dense(m.layers, LayerGroup::act_head, std::vector<double>(state.begin() + long(ob), state.end()));
+    x.insert(x.end(), a.begin(), a.end());
+    const auto f = dense(m.layers, LayerGroup::combiner, x);
+    double jac2 = 0;
+    for (int k = 0; k < X; ++k) {
+      auto xp = x, xm = x;
+      xp[k] += 1e-6, xm[k] -= 1e-6;
+      const auto fp = dense(m.layers, LayerGroup::combiner, xp), fm = dense(m.layers, LayerGroup::combiner, xm);
+      for (int i = 0; i < F; ++i) jac2 += std::pow((fp[i] - fm[i]) / 2e-6, 2);
+    }
+    double K = m.lipsnet_k;
+    if (kind == LipsNetKind::local) K = std::log1p(std::exp(dense(m.layers, LayerGroup::k_out, dense(m.layers, LayerGroup::k_net, x))[0]));
+    std::vector<double> y(f.size());
+    for (size_t i = 0; i < f.size(); ++i) y[i] = std::tanh(K * f[i] / (std::sqrt(jac2) + 1e-4));
+    auto mu = dense(m.layers, LayerGroup::mean, y);
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(p.mean()[j], m.max_action * std::tanh(mu[j]), 1e-5) << int(kind) << " " << j;
+    // Still no allocation per action.
+    const long before = g_allocations.load();
+    for (int t = 0; t < 20; ++t) p.act(obs.data(), action.data());
+    EXPECT_EQ(g_allocations.load() - before, 0);
+    // And it round-trips through a version-2 file.
+    const std::string bytes = serialise_policy(m);
+    EXPECT_EQ(bytes[8], 2);
+    EXPECT_EQ(serialise_policy(parse_policy(bytes.data(), bytes.size(), "v2")), bytes);
+  }
 }
 
 TEST(PolicyRuntime, LoadsAFileWrittenAtomically) {

@@ -116,13 +116,19 @@ TEST(DeployExport, MlpPolicyOfTheQuadcopter) {
   std::cout << "quadcopter: largest |Δμ| " << diff << ", largest |μ| " << size << "\n";
 }
 
-TEST(DeployExport, LipsNetActorsAreRefused) {
-  const std::string dir = fresh_dir("lips");
-  ASSERT_EQ(run_cli("train --seed 2 --out " + dir + kTinyAo + " --set regulariser.kind=lipsnet_g").code, 0);
-  const auto ex = run_cli("export --checkpoint " + dir + "/checkpoint.pt --out " + dir + "/p.sapps");
-  EXPECT_EQ(ex.code, 2) << ex.out;
-  EXPECT_NE(ex.out.find("LipsNet actor cannot be exported"), std::string::npos) << ex.out;
-  EXPECT_FALSE(fs::exists(dir + "/p.sapps"));
+// LipsNet actors: the runtime computes the combiner's Jacobian norm itself (format version 2).
+TEST(DeployExport, LipsNetActorsGiveLibTorchsActions) {
+  for (const char* kind : {"lipsnet_g", "lipsnet_l"}) {
+    const std::string dir = fresh_dir(kind), file = dir + "/policy.sapps";
+    ASSERT_EQ(run_cli("train --seed 2 --out " + dir + kTinyAo + " --set regulariser.kind=" + kind).code, 0);
+    const auto ex = run_cli("export --checkpoint " + dir + "/checkpoint.pt --out " + file);
+    ASSERT_EQ(ex.code, 0) << ex.out;
+    EXPECT_EQ(ex.last["layers"], std::string(kind) == "lipsnet_l" ? 11 : 8) << kind;
+    const auto [diff, size] = largest_difference(dir + "/checkpoint.pt", file, 2);
+    EXPECT_LT(diff, 1e-5) << kind;
+    EXPECT_GT(size, 1e-3) << kind;
+    std::cout << kind << ": largest |Δμ| " << diff << ", largest |μ| " << size << "\n";
+  }
 }
 
 }  // namespace
