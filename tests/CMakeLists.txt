@@ -31,3 +31,7 @@ if(SAPPS_CLANGXX)
   add_test(NAME PolicyFileFuzz.Smoke15s COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz-policy.sh 15 ${CMAKE_BINARY_DIR}/fuzz-smoke)
   set_tests_properties(PolicyFileFuzz.Smoke15s PROPERTIES TIMEOUT 600)
 endif()
+
+# A real two-task Slurm array job on a one-node cluster started by the test (skipped without root or slurm).
+add_test(NAME Slurm.TwoTaskArray COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm_array_test.sh $<TARGET_FILE:sapps>)
+set_tests_properties(Slurm.TwoTaskArray PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
