@@ -7,7 +7,15 @@ set -euo pipefail
 cmd=${1:?start|stop}
 dir=$(mkdir -p "${2:?DIR}" && cd "$2" && pwd)
 if [ "$cmd" = stop ]; then
-  for d in slurmd slurmctld; do [ -f "$dir/$d.pid" ] && kill "$(cat "$dir/$d.pid")" 2>/dev/null || true; done
+  pids=()
+  for d in slurmd slurmctld; do [ -f "$dir/$d.pid" ] && pids+=("$(cat "$dir/$d.pid")"); done
+  [ ${#pids[@]} -gt 0 ] && kill "${pids[@]}" 2>/dev/null || true
+  for _ in $(seq 1 50); do  # until they have exited (they write their state on the way out)
+    alive=0
+    for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ $alive = 0 ] && break
+    sleep 0.1
+  done
   exit 0
 fi
 host=$(hostname -s)

@@ -8,7 +8,7 @@ if [ "$(id -u)" != 0 ] || ! command -v sbatch > /dev/null || ! command -v munged
   echo "skipped: needs root and slurm-wlm + munge"; exit 77
 fi
 work=$(mktemp -d /tmp/sapps-slurm-test.XXXXXX)
-trap '"$root/scripts/slurm-single-node.sh" stop "$work/cluster"; rm -rf "$work"' EXIT
+trap '"$root/scripts/slurm-single-node.sh" stop "$work/cluster"; rm -rf "$work" || true' EXIT
 start=$(date +%s%N)
 eval "export $("$root/scripts/slurm-single-node.sh" start "$work/cluster" | tail -1)"
 echo "cluster up in $(( ($(date +%s%N) - start) / 1000000 )) ms"
