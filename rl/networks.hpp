@@ -71,4 +71,9 @@ struct ActorCriticImpl : torch::nn::Module {
 };
 TORCH_MODULE(ActorCritic);
 
+struct PpoRun;
+// The networks of a PPO checkpoint (rl/ppo.cpp), built from `run` and the env's sizes; FileError if
+// the file is missing, not a checkpoint, or of other networks.
+ActorCritic load_actor_critic(const std::string& path, int state_dim, int action_dim, const PpoRun& run);
+
 }  // namespace sapps

@@ -1,7 +1,5 @@
 #include "rl/policy_export.hpp"
 
-#include <filesystem>
-
 #include "rl/networks.hpp"
 
 namespace sapps {
@@ -29,20 +27,7 @@ void add_stack(PolicyModel& m, const DenseStack& s, LayerGroup group) {
 
 PolicyModel export_ppo_policy(const std::string& checkpoint, int state_dim, int action_dim, const PpoRun& run,
                               const std::vector<double>& low, const std::vector<double>& high, const std::string& source) {
-  if (!std::filesystem::exists(checkpoint)) throw FileError(checkpoint + ": checkpoint not found");
-  StateLayout layout;
-  layout.state_dim = state_dim;
-  if (run.stack > 0) layout.stack = run.stack, layout.obs_dim = run.frame_obs_dim, layout.act_dim = action_dim;
-  auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout, action_dim);
-  torch::serialize::InputArchive in, archive;
-  try {
-    in.load_from(checkpoint);
-    in.read("model", archive);
-    model->load(archive);
-  } catch (const c10::Error& e) {
-    throw FileError(checkpoint + ": not a sapps PPO checkpoint or it does not match its config: " +
-                    std::string(e.what_without_backtrace()));
-  }
+  ActorCritic model = load_actor_critic(checkpoint, state_dim, action_dim, run);
 
   PolicyModel m;
   m.kind = run.stack > 0 ? PolicyKind::ao : PolicyKind::mlp;

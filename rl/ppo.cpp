@@ -618,9 +618,7 @@ class LoadedPolicyImpl : public LoadedPolicy {
 };
 }  // namespace
 
-std::unique_ptr<LoadedPolicy> LoadedPolicy::load(const std::string& path, int state_dim, int action_dim,
-                                                 const PpoRun& run) {
-  set_torch_threads();
+ActorCritic load_actor_critic(const std::string& path, int state_dim, int action_dim, const PpoRun& run) {
   if (!std::filesystem::exists(path)) throw FileError(path + ": " + "checkpoint not found");
   auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout_of(run, state_dim, action_dim), action_dim);
   torch::serialize::InputArchive in, m;
@@ -632,7 +630,13 @@ std::unique_ptr<LoadedPolicy> LoadedPolicy::load(const std::string& path, int st
     throw FileError(path + ": " + "not a sapps checkpoint or it does not match the config: " + std::string(e.what_without_backtrace()));
   }
   model->eval();
-  return std::make_unique<LoadedPolicyImpl>(model);
+  return model;
+}
+
+std::unique_ptr<LoadedPolicy> LoadedPolicy::load(const std::string& path, int state_dim, int action_dim,
+                                                 const PpoRun& run) {
+  set_torch_threads();
+  return std::make_unique<LoadedPolicyImpl>(load_actor_critic(path, state_dim, action_dim, run));
 }
 
 std::string LoadedPolicy::stored_config(const std::string& path) {

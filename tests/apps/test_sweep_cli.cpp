@@ -8,17 +8,14 @@
 #include <fstream>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/run_dirs.hpp"
 
 namespace {
 
 using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
-std::string fresh_dir(const std::string& name) {
-  const std::string d = testing::TempDir() + "/sapps_sweep_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string fresh_dir(const std::string& name) { return sapps::test::fresh_dir("sweep_" + name); }
 
 const std::string kQuick = " --config quadcopter/ppo --set train.total_steps=10000 --seeds 0-1 --set-grid ppo.lr=5e-4,1e-3";
 

@@ -11,17 +11,14 @@
 #include "exp/train_envs.hpp"
 #include "exp/train_run.hpp"
 #include "tests/support/cli_run.hpp"
+#include "tests/support/run_dirs.hpp"
 
 namespace {
 
 using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
-std::string fresh_dir(const std::string& name) {
-  const std::string d = testing::TempDir() + "/sapps_deploy_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string fresh_dir(const std::string& name) { return sapps::test::fresh_dir("deploy_" + name); }
 
 // A short AO run of the thesis env (H = 40): the exported actor has every part of the real one.
 const std::string kTinyAo =

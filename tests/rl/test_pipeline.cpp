@@ -7,26 +7,15 @@
 #include <sstream>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/run_dirs.hpp"
 
 namespace {
 
 using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
-std::string fresh_dir(const std::string& name) {
-  const std::string d = testing::TempDir() + "/sapps_pipeline_" + name;
-  fs::remove_all(d);
-  return d;
-}
-
-std::vector<nlohmann::json> records(const std::string& dir) {
-  std::ifstream in(dir + "/metrics.jsonl");
-  std::vector<nlohmann::json> out;
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
+std::string fresh_dir(const std::string& name) { return sapps::test::fresh_dir("pipeline_" + name); }
+std::vector<nlohmann::json> records(const std::string& dir) { return sapps::test::read_records(dir, false); }
 
 int count_lines(const std::string& file, const std::string& what) {
   std::ifstream in(file);

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/run_dirs.hpp"
 #include "tests/support/tfevents_reader.hpp"
 
 namespace {
@@ -25,26 +26,10 @@ const std::string kTiny =
     " --set ppo.batch_size=20 --set ppo.repeat_per_collect=2 --set network.hidden=16 --set eval.episodes=2"
     " --set train.checkpoint_every_epochs=1 --set ppo.lr=1e-3";
 
-std::string fresh_dir(const std::string& name) {
-  const std::string d = testing::TempDir() + "/sapps_train_cli_" + name;
-  fs::remove_all(d);
-  return d;
-}
+std::string fresh_dir(const std::string& name) { return sapps::test::fresh_dir("train_cli_" + name); }
 
 // metrics.jsonl without the timing fields.
-std::vector<nlohmann::json> records(const std::string& dir) {
-  std::ifstream in(dir + "/metrics.jsonl");
-  std::vector<nlohmann::json> out;
-  std::string line;
-  while (std::getline(in, line)) {
-    auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded()) continue;  // a line being written
-    j.erase("wall_s");
-    j.erase("steps_per_s");
-    out.push_back(j);
-  }
-  return out;
-}
+std::vector<nlohmann::json> records(const std::string& dir) { return sapps::test::read_records(dir, true); }
 
 nlohmann::json without_timing(nlohmann::json j) {
   for (const char* k : {"wall_s", "steps_per_s", "resumed_from_epoch"}) j.erase(k);
