@@ -1,11 +1,22 @@
 #include "apps/cli.hpp"
 
+#include <unistd.h>
+
+#include <climits>
 #include <cstdlib>
 #include <iostream>
 
+#include "core/error.hpp"
 #include "envs/ao_config_io.hpp"
 
 namespace sapps::cli {
+
+std::string this_binary() {
+  char buf[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) throw sapps::Error("cannot find the sapps binary (/proc/self/exe)");
+  return std::string(buf, size_t(n));
+}
 
 std::string config_dir() {
   if (const char* dir = std::getenv("SAPPS_CONFIG_DIR")) return dir;

@@ -19,6 +19,8 @@ struct ConfigOptions {
 };
 // Adds --config and repeated --set to a subcommand.
 void add_config_options(CLI::App* app, ConfigOptions& options);
+// The running sapps executable (sweeps and tuning start more of it).
+std::string this_binary();
 // Loads the preset or file with the overrides applied (throws ConfigError).
 AoConfig load_config(const ConfigOptions& options);
 std::string config_dir();

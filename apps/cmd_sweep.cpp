@@ -1,7 +1,4 @@
 // sapps sweep: a config × a grid of overrides × seeds, run here (--local -j N) or on Slurm (--slurm).
-#include <unistd.h>
-
-#include <climits>
 #include <memory>
 
 #include "apps/cli.hpp"
@@ -9,17 +6,6 @@
 #include "exp/sweep.hpp"
 
 namespace sapps::cli {
-
-namespace {
-
-std::string this_binary() {
-  char buf[PATH_MAX];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) throw Error("sweep: cannot find the sapps binary (/proc/self/exe)");
-  return std::string(buf, size_t(n));
-}
-
-}  // namespace
 
 void add_sweep_command(CLI::App& app) {
   struct Options {

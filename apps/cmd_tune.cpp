@@ -2,7 +2,6 @@
 // overrides are checked here first, so that a typo exits with code 2 before any trial.
 #include <unistd.h>
 
-#include <climits>
 #include <filesystem>
 #include <memory>
 
@@ -35,12 +34,9 @@ void add_tune_command(CLI::App& app) {
     if (o->seed < 0) throw ConfigError("--seed", "must be >= 0");
     const TrainConfig c = load_train_config(o->config, o->sets, config_dir());
     if (!o->space.empty() && !std::filesystem::is_regular_file(o->space)) throw FileError(o->space + ": no such search-space file");
-    char self[PATH_MAX];
-    const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
-    if (n <= 0) throw Error("tune: cannot find the sapps binary");
     const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
     const std::string script = (std::filesystem::path(config_dir()) / ".." / "tools" / "tune.py").lexically_normal().string();
-    std::vector<std::string> args = {python, script, "--sapps", std::string(self, size_t(n)), "--config", o->config,
+    std::vector<std::string> args = {python, script, "--sapps", this_binary(), "--config", o->config,
                                      "--kind", c.regulariser.kind, "--env", c.env.kind, "--trials", std::to_string(o->trials), "--out", o->out,
                                      "--study", o->study, "--seed", std::to_string(o->seed), "--pruner", o->pruner};
     if (!o->storage.empty()) args.push_back("--storage"), args.push_back(o->storage);
