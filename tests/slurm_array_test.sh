@@ -10,7 +10,9 @@ fi
 work=$(mktemp -d /tmp/sapps-slurm-test.XXXXXX)
 trap '"$root/scripts/slurm-single-node.sh" stop "$work/cluster"; rm -rf "$work" || true' EXIT
 start=$(date +%s%N)
-eval "export $("$root/scripts/slurm-single-node.sh" start "$work/cluster" | tail -1)"
+# Not inside eval: there a failed start would leave SLURM_CONF unset and the test would go on.
+conf_line=$("$root/scripts/slurm-single-node.sh" start "$work/cluster" | tail -1)
+case "$conf_line" in SLURM_CONF=/*) export "$conf_line" ;; *) echo "cluster did not start: $conf_line"; exit 1 ;; esac
 echo "cluster up in $(( ($(date +%s%N) - start) / 1000000 )) ms"
 "$sapps" sweep --config quadcopter/ppo --seeds 0-1 --set train.total_steps=10000 --out "$work/sweep" --slurm --cpus-per-task 1 > /dev/null
 timeout 300 sbatch --wait "$work/sweep/sweep.sbatch"
