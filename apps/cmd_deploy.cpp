@@ -16,31 +16,48 @@ namespace sapps::cli {
 
 namespace {
 
-// p50/p99 of act() on observations drawn once from N(0, 1), the stack reset every 100 calls.
-nlohmann::json bench_policy(const std::string& file, int calls, int warmup) {
+// Microseconds per action on observations drawn once from N(0, 1), the stack reset every 100 calls.
+// p50/p99: act() after prepare() (the decision latency, observation in to action out); step_*: the
+// two together (the compute per control period). With whole_step, no separate prepare(): act() alone
+// does both, and p50/p99 are that.
+nlohmann::json bench_policy(const std::string& file, int calls, int warmup, bool whole_step) {
   if (calls < 1) throw ConfigError("--calls", "must be >= 1");
   if (warmup < 0) throw ConfigError("--warmup", "must be >= 0");
   Policy policy = Policy::load(file);
   Rng rng(1, 0);
   std::vector<double> obs(size_t(policy.obs_dim()) * 100), action(size_t(policy.action_dim()));
   for (double& x : obs) x = rng.normal();
-  std::vector<double> us;
-  us.reserve(size_t(calls));
+  std::vector<double> act_us, step_us;
+  act_us.reserve(size_t(calls)), step_us.reserve(size_t(calls));
   using Clock = std::chrono::steady_clock;
+  const auto us = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::micro>(b - a).count(); };
   for (int k = 0; k < warmup + calls; ++k) {
     if (k % 100 == 0) policy.reset();
     const double* o = obs.data() + size_t(k % 100) * size_t(policy.obs_dim());
     const auto t0 = Clock::now();
-    policy.act(o, action.data());
+    if (!whole_step) policy.prepare();
     const auto t1 = Clock::now();
-    if (k >= warmup) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    policy.act(o, action.data());
+    const auto t2 = Clock::now();
+    if (k >= warmup) act_us.push_back(us(t1, t2)), step_us.push_back(us(t0, t2));
   }
-  std::sort(us.begin(), us.end());
-  auto q = [&](double p) { return us[std::min(us.size() - 1, size_t(p * double(us.size())))]; };
-  double mean = 0;
-  for (double u : us) mean += u / double(us.size());
-  return {{"policy", file},  {"calls", calls},     {"p50_us", q(0.5)}, {"p99_us", q(0.99)},
-          {"mean_us", mean}, {"max_us", us.back()}, {"state_dim", policy.state_dim()}};
+  auto q = [](std::vector<double>& v, double p) {
+    const size_t k = std::min(v.size() - 1, size_t(p * double(v.size())));
+    std::nth_element(v.begin(), v.begin() + long(k), v.end());
+    return v[k];
+  };
+  double mean = 0, worst = 0;
+  for (double u : act_us) mean += u / double(act_us.size()), worst = std::max(worst, u);
+  return {{"policy", file},
+          {"calls", calls},
+          {"prepared", !whole_step},
+          {"p50_us", q(act_us, 0.5)},
+          {"p99_us", q(act_us, 0.99)},
+          {"mean_us", mean},
+          {"max_us", worst},
+          {"step_p50_us", q(step_us, 0.5)},
+          {"step_p99_us", q(step_us, 0.99)},
+          {"state_dim", policy.state_dim()}};
 }
 
 }  // namespace
@@ -58,6 +75,7 @@ void add_deploy_commands(CLI::App& app) {
   struct BenchOptions {
     std::string file;
     int calls = 100000, warmup = 2000;
+    bool whole_step = false;
   };
   auto b = std::make_shared<BenchOptions>();
   CLI::App* bench = app.get_subcommand("bench");
@@ -65,7 +83,8 @@ void add_deploy_commands(CLI::App& app) {
   bp->add_option("policy", b->file, "the .sapps file")->required();
   bp->add_option("--calls", b->calls, "timed calls")->capture_default_str();
   bp->add_option("--warmup", b->warmup, "untimed calls first")->capture_default_str();
-  bp->callback([b] { print_json(bench_policy(b->file, b->calls, b->warmup)); });
+  bp->add_flag("--whole-step", b->whole_step, "time act() alone, doing prepare()'s share too (no slack used)");
+  bp->callback([b] { print_json(bench_policy(b->file, b->calls, b->warmup, b->whole_step)); });
 
   struct RunOptions {
     std::string policy, config;

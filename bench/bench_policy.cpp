@@ -1,9 +1,11 @@
 // The deployed policy runtime (deploy/policy.hpp): microseconds per deterministic action, one core,
 // for the thesis's AO actor (H = 320, stack 7, 5×5 pixels, 9 actuators: 0.51 M multiply-adds, 2.0 MB of
 // float32 weights) and the quadcopter's 64-64 MLP. Random weights: the time does not depend on them.
+// BM_PolicyActAo times act() alone (the whole step); BM_PolicyActAoPrepared only act() after prepare().
 // bench_learner's BM_ActorInferenceLibTorch times the same AO actor through LibTorch.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "core/rng.hpp"
@@ -61,6 +63,28 @@ void run(benchmark::State& state, const PolicyModel& m) {
   for (const DenseLayer& l : m.layers) macs += int64_t(l.in) * l.out;
   state.counters["GMAC/s"] = benchmark::Counter(double(macs), benchmark::Counter::kIsIterationInvariantRate);
 }
+
+// The decision latency when prepare() runs in the slack: only act() is timed (manual time), the
+// prepare() of each period runs outside the clock but still between the actions, as in a loop.
+void BM_PolicyActAoPrepared(benchmark::State& state) {
+  const PolicyModel m = ao_actor(int(state.range(0)));
+  Policy p(m);
+  Rng rng(3, 0);
+  std::vector<double> obs(size_t(m.obs_dim) * 100), action(size_t(m.action_dim));
+  for (double& x : obs) x = rng.normal();
+  int k = 0;
+  for (auto _ : state) {
+    if (k % 100 == 0) p.reset();
+    p.prepare();
+    const auto t0 = std::chrono::steady_clock::now();
+    p.act(obs.data() + size_t(k % 100) * size_t(m.obs_dim), action.data());
+    const auto t1 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(action.data());
+    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+    ++k;
+  }
+}
+BENCHMARK(BM_PolicyActAoPrepared)->Arg(320)->UseManualTime()->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_PolicyActAo(benchmark::State& state) { run(state, ao_actor(int(state.range(0)))); }
 BENCHMARK(BM_PolicyActAo)->Arg(320)->Arg(160)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);

@@ -73,13 +73,17 @@ Policy::Layer Policy::pack(const DenseLayer& l) {
   return p;
 }
 
-void Policy::forward(const Layer& l, const float* x, float* y) {
+void Policy::partial(const Layer& l, int from, int to, const float* x, const float* init, float* y) {
+  // Within a panel the weights of inputs [from, to) are contiguous rows of `width`.
   const float* w = l.panels.data();
   for (int start = 0; start < l.padded; start += kPanel) {
     const int width = std::min(kPanel, l.padded - start);
-    kKernels[width / 8](w, x, l.in, l.bias.data() + start, y + start);
+    kKernels[width / 8](w + size_t(from) * size_t(width), x + from, to - from, init + start, y + start);
     w += size_t(width) * size_t(l.in);
   }
+}
+
+void Policy::activate(const Layer& l, float* y) {
   if (l.activation == Activation::relu) {
     for (int o = 0; o < l.out; ++o) y[o] = std::max(y[o], 0.0f);
   } else if (l.activation == Activation::tanh) {
@@ -87,10 +91,16 @@ void Policy::forward(const Layer& l, const float* x, float* y) {
   }
 }
 
-void Policy::run(const std::vector<Layer>& layers, const float* x, float* y) {
-  // Alternate between the two scratch buffers; the last layer writes y.
+void Policy::forward(const Layer& l, const float* x, float* y) {
+  partial(l, 0, l.in, x, l.bias.data(), y);
+  activate(l, y);
+}
+
+void Policy::run(const std::vector<Layer>& layers, const float* x, float* y, size_t first) {
+  // Alternate between the two scratch buffers; the last layer writes y. With first = 1, x is layer
+  // 0's output in ping_.
   const float* in = x;
-  for (size_t k = 0; k < layers.size(); ++k) {
+  for (size_t k = first; k < layers.size(); ++k) {
     float* out = k + 1 == layers.size() ? y : (k % 2 == 0 ? ping_.data() : pong_.data());
     forward(layers[k], in, out);
     in = out;
@@ -128,6 +138,10 @@ Policy::Policy(const PolicyModel& m)
   // ao: the heads' outputs side by side (each layer writes its padded width, hence the room).
   joined_.assign(2 * widest, 0.0f);
   mean_.assign(size_t(mean_layer_.padded), 0.0f);
+  if (kind_ == PolicyKind::ao) {
+    obs_partial_.assign(size_t(obs_head_.front().padded), 0.0f);
+    comb_partial_.assign(size_t(combiner_.front().padded), 0.0f);
+  }
   lipsnet_ = m.lipsnet, lipsnet_eps_ = m.lipsnet_eps, lipsnet_k_ = m.lipsnet_k;
   if (lipsnet_ != LipsNetKind::none) {
     size_t f = 0;
@@ -202,42 +216,66 @@ float Policy::combiner_jacobian_norm() {
   return float(std::sqrt(std::max(sq, 1e-30)));
 }
 
-void Policy::reset() { fresh_ = true; }
+void Policy::reset() { fresh_ = true, prepared_ = false; }
 
-void Policy::act(const double* obs, double* action) {
+void Policy::prepare() {
+  if (prepared_) return;
+  prepared_ = true;
+  if (kind_ == PolicyKind::mlp) return;
   const int O = obs_dim_, A = action_dim_;
-  float* s = state_.data();
-  if (kind_ == PolicyKind::mlp) {
-    for (int k = 0; k < O; ++k) s[k] = float((obs[k] - double(obs_offset_[k])) * double(obs_scale_[k]));
+  float* obs_frames = state_.data();
+  float* act_frames = obs_frames + size_t(stack_) * O;
+  if (fresh_) {
+    std::fill(state_.begin(), state_.end(), 0.0f);
   } else {
-    float* obs_frames = s;
-    float* act_frames = s + size_t(stack_) * O;
-    if (fresh_) {
-      std::fill(state_.begin(), state_.end(), 0.0f);
-    } else {
-      // Oldest frame out, the applied action of the last act() in (FrameStack's order: oldest first).
-      std::memmove(obs_frames, obs_frames + O, sizeof(float) * size_t(stack_ - 1) * O);
-      std::memmove(act_frames, act_frames + A, sizeof(float) * size_t(stack_ - 1) * A);
-      std::copy(last_action_.begin(), last_action_.end(), act_frames + size_t(stack_ - 1) * A);
-    }
-    float* newest = obs_frames + size_t(stack_ - 1) * O;
-    for (int k = 0; k < O; ++k) newest[k] = float((obs[k] - double(obs_offset_[k])) * double(obs_scale_[k]));
+    // Oldest frame out, the applied action of the last act() in (FrameStack's order: oldest first).
+    std::memmove(obs_frames, obs_frames + O, sizeof(float) * size_t(stack_ - 1) * O);
+    std::memmove(act_frames, act_frames + A, sizeof(float) * size_t(stack_ - 1) * A);
+    std::copy(last_action_.begin(), last_action_.end(), act_frames + size_t(stack_ - 1) * A);
   }
   fresh_ = false;
+  // The obs head's first layer over the older frames; the newest frame's columns are added by act().
+  const Layer& first = obs_head_.front();
+  partial(first, 0, (stack_ - 1) * O, obs_frames, first.bias.data(), obs_partial_.data());
+  // The whole action head (it reads only applied actions) and its columns of the combiner's first layer.
+  const int obs_out = obs_head_.back().out, act_out = act_head_.back().out;
+  run(act_head_, act_frames, head_.data());
+  std::copy(head_.data(), head_.data() + act_out, joined_.data() + obs_out);
+  const Layer& c0 = combiner_.front();
+  partial(c0, obs_out, obs_out + act_out, joined_.data(), c0.bias.data(), comb_partial_.data());
+}
+
+void Policy::act(const double* obs, double* action) {
+  prepare();
+  prepared_ = false;
+  const int O = obs_dim_, A = action_dim_;
+  float* s = state_.data();
+  float* newest = kind_ == PolicyKind::mlp ? s : s + size_t(stack_ - 1) * O;
+  for (int k = 0; k < O; ++k) newest[k] = float((obs[k] - double(obs_offset_[k])) * double(obs_scale_[k]));
 
   if (kind_ == PolicyKind::mlp) {
     run(trunk_, s, features_.data());
   } else {
-    // The combiner reads the obs head's outputs followed by the action head's.
-    run(obs_head_, s, joined_.data());
-    run(act_head_, s + size_t(stack_) * O, head_.data());
-    std::copy(head_.data(), head_.data() + act_head_.back().out, joined_.data() + obs_head_.back().out);
+    // The newest frame's columns on top of prepare()'s sum, then the rest of the obs head.
+    const Layer& first = obs_head_.front();
+    float* y0 = obs_head_.size() == 1 ? head_.data() : ping_.data();
+    partial(first, (stack_ - 1) * O, stack_ * O, s, obs_partial_.data(), y0);
+    activate(first, y0);
+    run(obs_head_, y0, head_.data(), 1);
+    // The combiner reads the obs head's outputs followed by the action head's (already in joined_).
+    const int obs_out = obs_head_.back().out;
+    std::copy(head_.data(), head_.data() + obs_out, joined_.data());
+    const Layer& c0 = combiner_.front();
     if (lipsnet_ == LipsNetKind::none) {
-      run(combiner_, joined_.data(), features_.data());
+      float* c = combiner_.size() == 1 ? features_.data() : ping_.data();
+      partial(c0, 0, obs_out, joined_.data(), comb_partial_.data(), c);
+      activate(c0, c);
+      run(combiner_, c, features_.data(), 1);
     } else {
       // Every combiner layer's output is kept: its signs are the Jacobian's masks.
-      const float* in = joined_.data();
-      for (size_t k = 0; k < combiner_.size(); ++k) forward(combiner_[k], in, comb_y_[k].data()), in = comb_y_[k].data();
+      partial(c0, 0, obs_out, joined_.data(), comb_partial_.data(), comb_y_[0].data());
+      activate(c0, comb_y_[0].data());
+      for (size_t k = 1; k < combiner_.size(); ++k) forward(combiner_[k], comb_y_[k - 1].data(), comb_y_[k].data());
       float k = lipsnet_k_;
       if (lipsnet_ == LipsNetKind::local) {
         run(k_net_, joined_.data(), head_.data());

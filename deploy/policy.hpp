@@ -6,7 +6,14 @@
 //
 //   sapps::Policy policy = sapps::Policy::load("policy.sapps");
 //   env.reset(seed, obs, info);  policy.reset();
-//   while (...) { policy.act(obs.data(), action.data());  env.step(action, t);  obs = t.obs; }
+//   while (...) { policy.act(obs.data(), action.data());  env.step(action, t);  policy.prepare();  obs = t.obs; }
+//
+// An ao actor's state is mostly known before its observation arrives: the older frames and the whole
+// action stack. prepare() computes everything that depends on those alone (the action head, its
+// columns of the combiner's first layer, the older frames' columns of the obs head's first layer), so
+// that act() does only the newest observation's share, about half the weights: call it in the slack
+// after an action is sent. act() calls it itself when it was not called; the actions are the same
+// either way, bit for bit.
 //
 // One Policy is one controller: not for concurrent use (each thread its own copy).
 #include <string>
@@ -27,12 +34,14 @@ class Policy {
   // obs: the env's newest observation (obs_dim values); action: action_dim values, μ clipped to the
   // env's box. The applied action becomes the newest action frame of the next state.
   void act(const double* obs, double* action);
+  // The next act()'s work that needs no observation (see above). Idempotent until that act().
+  void prepare();
 
   int obs_dim() const { return obs_dim_; }
   int action_dim() const { return action_dim_; }
   int stack() const { return stack_; }
   int state_dim() const { return int(state_.size()); }
-  // The network's input of the last act() (the stacked, normalised state), for tests.
+  // The network's input of the last act() (the stacked, normalised state) until prepare() moves it on; for tests.
   const AlignedVector<float>& state() const { return state_; }
   // μ of the last act() before the clip.
   const AlignedVector<float>& mean() const { return mean_; }
@@ -48,8 +57,11 @@ class Policy {
   static Layer pack(const DenseLayer& l);
   // LipsNet: ‖∂f/∂x‖_F of the combiner f at its input, from the masks of its layers' outputs.
   float combiner_jacobian_norm();
+  // y = init + W[:, from:to]·x[from:to], no activation: one share of a layer's sum.
+  static void partial(const Layer& l, int from, int to, const float* x, const float* init, float* y);
+  static void activate(const Layer& l, float* y);
   static void forward(const Layer& l, const float* x, float* y);
-  void run(const std::vector<Layer>& layers, const float* x, float* y);
+  void run(const std::vector<Layer>& layers, const float* x, float* y, size_t first = 0);
 
   PolicyKind kind_;
   int obs_dim_, action_dim_, stack_;
@@ -63,7 +75,10 @@ class Policy {
   AlignedVector<float> gram_, p_, p2_, q_;
   Layer mean_layer_;
   AlignedVector<float> state_, last_action_, ping_, pong_, head_, joined_, features_, mean_;
-  bool fresh_ = true;
+  // prepare()'s sums (pre-activation): the obs head's first layer without the newest frame, the
+  // combiner's first layer over the action features.
+  AlignedVector<float> obs_partial_, comb_partial_;
+  bool fresh_ = true, prepared_ = false;
 };
 
 }  // namespace sapps

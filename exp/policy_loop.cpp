@@ -42,8 +42,9 @@ nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig
   Transition t;
   env->reset(o.seed, obs, info);
   policy.reset();
-  std::vector<double> act_us, period_us;
+  std::vector<double> act_us, prepare_us, period_us;
   act_us.reserve(size_t(o.steps));
+  prepare_us.reserve(size_t(o.steps));
   period_us.reserve(size_t(o.steps));
   const int64_t period_ns = int64_t(1e9 / o.rate_hz);
   int64_t misses = 0, episodes = 0;
@@ -62,6 +63,9 @@ nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig
       env->reset(std::nullopt, obs, info);
       policy.reset();
     }
+    const int64_t t2 = now_ns();
+    policy.prepare();  // the next action's share that needs no observation, in this period's slack
+    prepare_us.push_back(double(now_ns() - t2) * 1e-3);
     act_us.push_back(double(t1 - t0) * 1e-3);
     if (k > 0) period_us.push_back(double(t0 - previous) * 1e-3);
     previous = t0;
@@ -83,6 +87,8 @@ nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig
           {"deadline_misses", misses},
           {"act_p50_us", percentile(act_us, 0.5)},
           {"act_p99_us", percentile(act_us, 0.99)},
+          {"prepare_p50_us", percentile(prepare_us, 0.5)},
+          {"prepare_p99_us", percentile(prepare_us, 0.99)},
           {"period_p50_us", percentile(period_us, 0.5)},
           {"period_p99_us", percentile(period_us, 0.99)}};
 }

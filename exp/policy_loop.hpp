@@ -17,8 +17,9 @@ struct PolicyLoopOptions {
   uint64_t seed = 0;
 };
 
-// Returns {steps, episodes, return_mean, rate_hz, achieved_rate_hz, deadline_misses,
-// act_p50_us, act_p99_us, period_p50_us, period_p99_us}.
+// Each period: act() on the newest observation, the env's step, then Policy::prepare() for the next
+// period. Returns {steps, episodes, return_mean, rate_hz, achieved_rate_hz, deadline_misses,
+// act_p50_us, act_p99_us, prepare_p50_us, prepare_p99_us, period_p50_us, period_p99_us}.
 nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig& c, const PolicyLoopOptions& o);
 
 }  // namespace sapps

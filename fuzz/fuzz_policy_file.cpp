@@ -17,6 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::vector<double> obs(size_t(p.obs_dim()), 0.5), action(size_t(p.action_dim()));
     p.reset();
     p.act(obs.data(), action.data());
+    p.prepare();  // the split path too
     p.act(obs.data(), action.data());
   } catch (const sapps::PolicyFileError&) {
   }

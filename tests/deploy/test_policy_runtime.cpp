@@ -215,6 +215,32 @@ TEST(PolicyRuntime, MatchesThePlainForwardPass) {
   }
 }
 
+// prepare() moves work out of act(), not the result: with it after every action (twice at times, and
+// before a reset) the actions equal those of act() alone bit for bit, LipsNet and plain MLPs included.
+TEST(PolicyRuntime, PrepareChangesNoActionBitForBit) {
+  PolicyModel lips = ao_model(5, 3, 4, 24, 13);
+  lips.lipsnet = LipsNetKind::global, lips.lipsnet_eps = 1e-4f, lips.lipsnet_k = 0.7f;
+  for (const PolicyModel& m : {ao_model(5, 3, 4, 37, 3), ao_model(25, 9, 7, 80, 4), mlp_model(7, 2, 70, 5), lips}) {
+    Policy plain(m), prepared(m);
+    Rng rng(21, 0);
+    std::vector<double> obs(size_t(m.obs_dim)), a(size_t(m.action_dim)), b(size_t(m.action_dim));
+    plain.reset(), prepared.reset();
+    for (int t = 0; t < 40; ++t) {
+      for (double& x : obs) x = rng.normal();
+      if (t % 7 == 0) prepared.prepare();  // before the first act of an episode too
+      plain.act(obs.data(), a.data());
+      prepared.act(obs.data(), b.data());
+      for (int j = 0; j < m.action_dim; ++j) {
+        ASSERT_EQ(a[j], b[j]) << "step " << t << " action " << j;
+        ASSERT_EQ(plain.mean()[j], prepared.mean()[j]);
+      }
+      prepared.prepare();
+      if (t % 5 == 0) prepared.prepare();
+      if (t % 11 == 10) plain.reset(), prepared.reset();  // a prepared step thrown away
+    }
+  }
+}
+
 // The runtime's stacked state equals FrameStack's observation, step by step, across an episode end.
 TEST(PolicyRuntime, KeepsTheFrameStackAsEnvsFrameStack) {
   QuadcopterConfig qc;
@@ -258,6 +284,7 @@ TEST(PolicyRuntime, NoAllocationAfterConstruction) {
     if (t % 50 == 0) p.reset();
     obs[t % 25] += 0.01;
     p.act(obs.data(), action.data());
+    if (t % 2 == 0) p.prepare();
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
 }

@@ -55,6 +55,7 @@ std::pair<double, double> largest_difference(const std::string& checkpoint, cons
       }
       stacked->step(action, ts);
       raw->step(action, tr);
+      if (e % 2 == 1) runtime.prepare();  // odd episodes as a control loop runs it
       s = ts.obs, o = tr.obs;
     } while (!tr.terminated && !tr.truncated);
   }
@@ -78,6 +79,9 @@ TEST(DeployExport, RuntimeGivesLibTorchsActions) {
   ASSERT_EQ(bench.code, 0) << bench.out;
   EXPECT_GT(bench.last["p50_us"].get<double>(), 0);
   EXPECT_GE(bench.last["p99_us"].get<double>(), bench.last["p50_us"].get<double>());
+  EXPECT_EQ(bench.last["prepared"], true);
+  EXPECT_GE(bench.last["step_p50_us"].get<double>(), bench.last["p50_us"].get<double>());
+  EXPECT_TRUE(bench.last["step_p99_us"].is_number());
 
   const auto loop = run_cli("run --policy " + file + " --config ao/v50/sapps --rate-hz 500 --steps 200");
   ASSERT_EQ(loop.code, 0) << loop.out;
@@ -85,6 +89,7 @@ TEST(DeployExport, RuntimeGivesLibTorchsActions) {
   EXPECT_EQ(loop.last["episodes"], 10);  // 20-step AO episodes
   EXPECT_NEAR(loop.last["achieved_rate_hz"].get<double>(), 500, 50);
   EXPECT_TRUE(loop.last["deadline_misses"].is_number());
+  EXPECT_TRUE(loop.last["prepare_p50_us"].is_number());
 
   // A policy of another env is refused, naming the sizes.
   const auto other = run_cli("run --policy " + file + " --config quadcopter/ppo --steps 10");
