@@ -7,6 +7,7 @@
 //      numpy views of buffers this object owns (no copy), rewritten in place by the next step; infos
 //      is a dict of arrays; ended envs are reset at once (autoreset) and infos["final_observation"]
 //      holds their last observations (infos["_final_observation"] the mask).
+//  Policy(path)   a deployed .sapps actor (python/policy_binding.cpp)
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -14,14 +15,16 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <sstream>
 
 #include "core/error.hpp"
 #include "envs/env_presets.hpp"
 #include "envs/vector_env.hpp"
+#include "python/arrays.hpp"
+#include "python/policy_binding.hpp"
 
 namespace py = pybind11;
 using namespace sapps;
+using sapps::python::copy_array;
 
 namespace {
 
@@ -47,30 +50,6 @@ py::dict info_arrays(const std::vector<Info>& infos) {
   return d;
 }
 
-py::array_t<double> copy_array(const std::vector<double>& v) {
-  py::array_t<double> a(py::ssize_t(v.size()));
-  std::copy(v.begin(), v.end(), a.mutable_data());
-  return a;
-}
-
-// An action from Python: a 1-D float array of the right size with finite values (ValueError otherwise,
-// naming the index, before the env is touched).
-std::vector<double> read_action(const py::handle& action, int size, int row = -1) {
-  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(action);
-  if (!a) throw py::value_error("action must be a sequence of numbers");
-  const std::string where = row >= 0 ? "env " + std::to_string(row) + ": " : "";
-  if (a.ndim() > 1 || a.size() != size)
-    throw py::value_error(where + "action has " + std::to_string(a.size()) + " values, expected " + std::to_string(size));
-  std::vector<double> v(a.data(), a.data() + a.size());
-  for (int i = 0; i < size; ++i)
-    if (!std::isfinite(v[size_t(i)])) {
-      std::ostringstream msg;
-      msg << where << "action[" << i << "] = " << v[size_t(i)] << " is not finite";
-      throw py::value_error(msg.str());
-    }
-  return v;
-}
-
 py::dict box_dict(const Box& b) {
   py::dict d;
   d["shape"] = py::tuple(py::cast(b.shape));
@@ -93,7 +72,7 @@ class PyEnv {
   }
 
   py::tuple step(const py::handle& action) {
-    const std::vector<double> a = read_action(action, p_.env->action_space().size());
+    const std::vector<double> a = sapps::python::read_finite(action, p_.env->action_space().size(), "action");
     p_.env->step(a, t_);
     return py::make_tuple(copy_array(t_.obs), t_.reward, t_.terminated, t_.truncated, info_dict(t_.info));
   }
@@ -154,7 +133,8 @@ class PyVectorEnv {
     const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(actions);
     if (!a || a.ndim() != 2 || a.shape(0) != size() || a.shape(1) != act_dim_)
       throw py::value_error("actions must have shape (" + std::to_string(size()) + ", " + std::to_string(act_dim_) + ")");
-    for (int i = 0; i < size(); ++i) read_action(py::array_t<double>(act_dim_, a.data() + size_t(i) * act_dim_), act_dim_, i);
+    for (int i = 0; i < size(); ++i)
+      sapps::python::read_finite(py::array_t<double>(act_dim_, a.data() + size_t(i) * act_dim_), act_dim_, "action", i);
     std::vector<double> flat(a.data(), a.data() + a.size());
     {
       py::gil_scoped_release release;  // the envs step on the pool's threads
@@ -234,4 +214,5 @@ PYBIND11_MODULE(_sapps, m) {
       .def_property_readonly("observation_space", &PyVectorEnv::observation_space)
       .def_property_readonly("action_space", &PyVectorEnv::action_space)
       .def_property_readonly("kind", &PyVectorEnv::kind);
+  sapps::python::bind_policy(m);
 }

@@ -8,6 +8,9 @@ Gymnasium API.
 
     envs = sapps.make_vec("WslAo-v0", num_envs=16, threads=2)   # numpy views, no copies, autoreset
 
+    policy = sapps.Policy("v50_sapps.sapps")   # a deployed actor (sapps export), no LibTorch
+    policy.reset(); action = policy.act(obs)    # raw observations in; an AO policy stacks frames itself
+
 Ids (also as "sapps/<id>"): WslAo-v0, QuadcopterHover-v0, QuadcopterHoverRealistic-v0, and the MuJoCo
 tasks HalfCheetah-v4, Walker2d-v4, Hopper-v4, Ant-v4, Swimmer-v4, Reacher-v4. Keyword arguments:
 config (another preset or a .toml file), stack (AO frame stack), and any configuration key
@@ -30,7 +33,9 @@ if _gym is not None:
 else:
     from .spaces import Box
 
-__all__ = ["make", "make_vec", "ids", "Env", "VectorEnv", "Box"]
+__all__ = ["make", "make_vec", "ids", "Env", "VectorEnv", "Box", "Policy"]
+
+Policy = _sapps.Policy
 
 # id -> (preset, seconds per step for render_fps)
 _IDS = {
