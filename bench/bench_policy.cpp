@@ -47,7 +47,9 @@ PolicyModel quadcopter_actor() {
   return m;
 }
 
-void run(benchmark::State& state, const PolicyModel& m) {
+// prepared: the decision latency when prepare() runs in the slack — prepare() is called between the
+// actions, as in a loop, but only act() is timed (manual time).
+void run(benchmark::State& state, const PolicyModel& m, bool prepared = false) {
   Policy p(m);
   Rng rng(3, 0);
   std::vector<double> obs(size_t(m.obs_dim) * 100), action(size_t(m.action_dim));
@@ -55,35 +57,25 @@ void run(benchmark::State& state, const PolicyModel& m) {
   int k = 0;
   for (auto _ : state) {
     if (k % 100 == 0) p.reset();
-    p.act(obs.data() + size_t(k % 100) * size_t(m.obs_dim), action.data());
+    const double* o = obs.data() + size_t(k % 100) * size_t(m.obs_dim);
+    if (prepared) {
+      p.prepare();
+      const auto t0 = std::chrono::steady_clock::now();
+      p.act(o, action.data());
+      state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    } else {
+      p.act(o, action.data());
+    }
     benchmark::DoNotOptimize(action.data());
     ++k;
   }
+  if (prepared) return;
   int64_t macs = 0;
   for (const DenseLayer& l : m.layers) macs += int64_t(l.in) * l.out;
   state.counters["GMAC/s"] = benchmark::Counter(double(macs), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The decision latency when prepare() runs in the slack: only act() is timed (manual time), the
-// prepare() of each period runs outside the clock but still between the actions, as in a loop.
-void BM_PolicyActAoPrepared(benchmark::State& state) {
-  const PolicyModel m = ao_actor(int(state.range(0)));
-  Policy p(m);
-  Rng rng(3, 0);
-  std::vector<double> obs(size_t(m.obs_dim) * 100), action(size_t(m.action_dim));
-  for (double& x : obs) x = rng.normal();
-  int k = 0;
-  for (auto _ : state) {
-    if (k % 100 == 0) p.reset();
-    p.prepare();
-    const auto t0 = std::chrono::steady_clock::now();
-    p.act(obs.data() + size_t(k % 100) * size_t(m.obs_dim), action.data());
-    const auto t1 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(action.data());
-    state.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
-    ++k;
-  }
-}
+void BM_PolicyActAoPrepared(benchmark::State& state) { run(state, ao_actor(int(state.range(0))), true); }
 BENCHMARK(BM_PolicyActAoPrepared)->Arg(320)->UseManualTime()->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_PolicyActAo(benchmark::State& state) { run(state, ao_actor(int(state.range(0)))); }
