@@ -11,6 +11,7 @@ packages=(
   libmujoco-dev libqhull-dev
   clang-14 libclang-rt-14-dev
   pybind11-dev python3-dev python3-numpy python3-matplotlib python3-optuna
+  python3-cloudpickle python3-typing-extensions
   slurm-wlm munge
 )
 missing=()
