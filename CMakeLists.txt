@@ -50,7 +50,8 @@ function(sapps_floor name dir)
   endif()
 endfunction()
 
-sapps_floor(sapps_core core Threads::Threads PNG::PNG PkgConfig::TOMLPP)
+find_package(ZLIB REQUIRED)  # zlib1g-dev (with libpng-dev): checkpoint archives are ZIP files
+sapps_floor(sapps_core core Threads::Threads PNG::PNG ZLIB::ZLIB PkgConfig::TOMLPP)
 sapps_floor(sapps_optics optics sapps_core Eigen3::Eigen PkgConfig::FFTW3)
 # The readout kernel's AVX-512 copy; the code picks it at run time only on CPUs that have it.
 set_source_files_properties(${CMAKE_SOURCE_DIR}/optics/pupil_readout_avx512.cpp PROPERTIES
@@ -68,6 +69,7 @@ set_source_files_properties(${CMAKE_SOURCE_DIR}/rl/adam_kernel.cpp PROPERTIES CO
 # exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only
 # read configs do not load it (Torch's CMake forces libtorch_cpu into every binary that links it).
 set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp ${CMAKE_SOURCE_DIR}/exp/report.cpp
+                    ${CMAKE_SOURCE_DIR}/exp/config_diff.cpp
                     ${CMAKE_SOURCE_DIR}/exp/tensorboard_writer.cpp)
 add_library(sapps_exp_config STATIC ${exp_config_srcs})
 target_include_directories(sapps_exp_config PUBLIC ${CMAKE_SOURCE_DIR})

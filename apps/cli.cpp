@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cctype>
 #include <climits>
 #include <cstdlib>
 #include <iostream>
@@ -40,5 +41,18 @@ std::unique_ptr<AoEnv> make_reset_env(const AoConfig& config) {
 }
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump() << std::endl; }
+
+nlohmann::json usage_error_json(const CLI::ParseError& e) {
+  const std::string message = e.what();
+  nlohmann::json j = {{"error", message.empty() ? e.get_name() : message}, {"kind", e.get_name()}};
+  // CLI11 starts most messages with the option: "--seed: Value abc could not be converted".
+  const size_t dash = message.find("--");
+  if (dash != std::string::npos) {
+    size_t end = dash + 2;
+    while (end < message.size() && (std::isalnum(static_cast<unsigned char>(message[end])) || message[end] == '-' || message[end] == '_')) ++end;
+    if (end > dash + 2) j["key"] = message.substr(dash, end - dash);
+  }
+  return j;
+}
 
 }  // namespace sapps::cli

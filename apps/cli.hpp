@@ -31,6 +31,10 @@ std::unique_ptr<AoEnv> make_reset_env(const AoConfig& config);
 // Prints the command's one JSON object on the last line of stdout.
 void print_json(const nlohmann::json& j);
 
+// The JSON line of a command-line usage error: {"error": message, "kind": CLI11's name of it, "key":
+// the option it names, when it names one}.
+nlohmann::json usage_error_json(const CLI::ParseError& e);
+
 void add_env_commands(CLI::App& app);
 void add_baseline_command(CLI::App& app);
 void add_bench_commands(CLI::App& app);

@@ -10,20 +10,22 @@
 namespace sapps::cli {
 namespace {
 
+// "a1,...,aN": every value a number, no empty value (a trailing or doubled comma names its index).
 std::vector<double> parse_action(const std::string& text) {
   std::vector<double> a;
-  std::stringstream ss(text);
-  std::string tok;
-  int index = 0;
-  while (std::getline(ss, tok, ',')) {
+  size_t from = 0;
+  for (int index = 0;; ++index) {
+    const size_t comma = text.find(',', from);
+    const std::string tok = text.substr(from, comma == std::string::npos ? std::string::npos : comma - from);
     char* end = nullptr;
     const double v = std::strtod(tok.c_str(), &end);
     if (tok.empty() || *end != '\0')
-      throw InputError("--action value " + std::to_string(index) + " '" + tok + "' is not a number");
+      throw InputError("--action value " + std::to_string(index) + " '" + tok + "' is not a number" +
+                       (tok.empty() ? " (an empty value: a stray comma?)" : ""));
     a.push_back(v);
-    ++index;
+    if (comma == std::string::npos) return a;
+    from = comma + 1;
   }
-  return a;
 }
 
 struct ProbeOptions {

@@ -50,11 +50,14 @@ ReportTable make_report(const std::vector<std::string>& dirs, const std::string&
     const double none = std::numeric_limits<double>::quiet_NaN();
     return ReportMetrics{r.coupling_mean, none, r.return_mean, none};
   };
-  return build_report(dirs, options, config_dir());
+  ReportTable t = build_report(dirs, options, config_dir());
+  for (const auto& w : t.warnings) std::cerr << "warning: " << w << "\n";
+  return t;
 }
 
 // tools/plot_runs.py through Debian's python (SAPPS_PYTHON overrides) on the report's JSON.
 void plot(const ReportTable& t, const std::string& out_png) {
+  check_run_logs(t);
   const std::string json_path = out_png + ".report.json";
   write_output(json_path, report_json(t).dump() + "\n");
   const char* env_python = std::getenv("SAPPS_PYTHON");

@@ -1,6 +1,7 @@
 // The `sapps` command line: thin, it parses, loads the config and calls down.
 #include <malloc.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "apps/cli.hpp"
@@ -29,8 +30,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : cli::kExitBadInput;
+    const int code = app.exit(e);  // --help and --version are "errors" that exit 0
+    if (code == 0) return cli::kExitOk;
+    cli::print_json(cli::usage_error_json(e));
+    return cli::kExitBadInput;
   } catch (const ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}, {"key", e.key()}});
@@ -42,6 +45,11 @@ int main(int argc, char** argv) {
   } catch (const FileError& e) {
     std::cerr << "error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}});
+    return cli::kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the user gave that cannot be used (a file where a folder is needed, a read-only place).
+    std::cerr << "error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}, {"path", e.path1().string()}});
     return cli::kExitBadInput;
   } catch (const PlantError& e) {
     // The plant was commanded to a safe stop (the message says whether it acknowledged).

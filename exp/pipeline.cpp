@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "exp/run_folder.hpp"
 #include "exp/train_config_io.hpp"
 #include "exp/train_run.hpp"
 
@@ -146,7 +147,7 @@ nlohmann::json run_pipeline(const Pipeline& p, const std::string& base_override,
       throw ConfigError("train.algorithm", "pipeline stages hand over PPO's state: must be ppo, got " +
                                                configs.back().train.algorithm + " (stage " + s.name + ")");
   }
-  fs::create_directories(out_dir);
+  create_output_folder(out_dir, "--out");
 
   nlohmann::json summary = {{"pipeline", p.file}, {"base", base}, {"seed", seed}, {"stages", nlohmann::json::array()}};
   std::string csv = "stage,stage_name,env_kind,global_steps,steps,epoch,train_return,test_return,test_action_fluctuation,test_sm\n";

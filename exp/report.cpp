@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "core/error.hpp"
+#include "exp/config_diff.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps {
@@ -33,6 +34,7 @@ struct Run {
   int64_t steps = 0;
   double wall_s = 0;
   uint64_t seed = 0;
+  std::string toml;     // the configuration as train_config_to_toml writes it (defaults filled in)
   std::string variant;  // "pipeline 2_real" for a pipeline's stage, "sweep ppo.lr=1e-3" for a sweep's grid point, else ""
 };
 
@@ -170,6 +172,46 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
+// Keys that do not change what a run computes: runs differing only in them are the same experiment.
+const std::vector<std::string> kExecutionOnlyKeys = {"train.threads", "train.checkpoint_every_epochs"};
+
+// The runs of one method split by configuration (every key but the seed, the output folder and the
+// execution-only keys), in path order: runs of another length or learning rate never share a mean.
+std::vector<std::vector<const Run*>> same_config_clusters(const std::vector<const Run*>& runs) {
+  std::vector<std::vector<const Run*>> clusters;
+  for (const Run* r : runs) {
+    bool placed = false;
+    for (auto& c : clusters)
+      if (config_differences(c.front()->toml, r->toml, kExecutionOnlyKeys).empty()) {
+        c.push_back(r), placed = true;
+        break;
+      }
+    if (!placed) clusters.push_back({r});
+  }
+  return clusters;
+}
+
+// The keys in which the clusters' configurations differ, sorted.
+std::vector<std::string> distinguishing_keys(const std::vector<std::vector<const Run*>>& clusters) {
+  std::set<std::string> keys;
+  for (size_t i = 1; i < clusters.size(); ++i)
+    for (const auto& d : config_differences(clusters[0].front()->toml, clusters[i].front()->toml, kExecutionOnlyKeys))
+      keys.insert(d.key);
+  return {keys.begin(), keys.end()};
+}
+
+// "train.total_steps=100000, ppo.lr=1e-4" for a run's values of `keys` (the first four).
+std::string key_values(const Run& r, const std::vector<std::string>& keys) {
+  const auto values = config_values(r.toml);
+  std::string s;
+  for (size_t i = 0; i < keys.size() && i < 4; ++i) {
+    const auto it = values.find(keys[i]);
+    s += (i ? ", " : "") + keys[i] + "=" + (it == values.end() ? "(absent)" : it->second);
+  }
+  if (keys.size() > 4) s += ", …";
+  return s;
+}
+
 std::string seeds_text(const std::vector<uint64_t>& seeds) {
   std::string s;
   for (size_t i = 0; i < seeds.size(); ++i) {
@@ -236,6 +278,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     Run run;
     run.path = f.string();
     run.config = load_train_config((f / "config.toml").string(), {}, config_dir);
+    run.toml = train_config_to_toml(run.config);
     read_result(result.string(), run);
     if (fs::is_regular_file(f.parent_path() / "pipeline.json")) run.variant = "pipeline " + f.filename().string();
     if (fs::is_regular_file(f.parent_path().parent_path() / "sweep.json"))
@@ -260,25 +303,46 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     std::set<uint64_t> experiment_seeds;
     const Run* first = nullptr;  // the experiment's first run in path order: its config drives the references
     for (const auto& [method, members] : methods) {
-      ReportRow row = row_for(key);
-      row.kind = method.second;
-      row.method = method_label(row.kind, members.front()->config.train.algorithm);
-      row.n = int(members.size());
-      std::vector<ReportMetrics> m;
-      std::vector<double> wall;
-      row.steps = members.front()->steps;
-      for (const Run* r : members) {
-        m.push_back(r->metrics);
-        wall.push_back(r->wall_s);
-        row.seeds.push_back(r->seed);
-        row.runs.push_back(r->path);
-        row.steps = std::min(row.steps, r->steps);
-        experiment_seeds.insert(r->seed);
-        if (!first || r->path < first->path) first = r;
+      const std::vector<std::vector<const Run*>> clusters = same_config_clusters(members);
+      const std::vector<std::string> keys = distinguishing_keys(clusters);
+      if (clusters.size() > 1) {
+        std::string w = experiment_label(key) + ", " + method_label(method.second, members.front()->config.train.algorithm) +
+                        ": the runs differ in ";
+        for (size_t i = 0; i < keys.size(); ++i) w += (i ? ", " : "") + keys[i];
+        t.warnings.push_back(w + "; reported as " + std::to_string(clusters.size()) + " separate rows");
       }
-      aggregate(m, row);
-      row.wall_s = mean_std(wall).mean;
-      t.groups.push_back(std::move(row));
+      for (const auto& cluster : clusters) {
+        ReportRow row = row_for(key);
+        row.kind = method.second;
+        row.method = method_label(row.kind, cluster.front()->config.train.algorithm);
+        if (clusters.size() > 1) row.method += " [" + key_values(*cluster.front(), keys) + "]";
+        row.n = int(cluster.size());
+        std::vector<ReportMetrics> m;
+        std::vector<double> wall;
+        row.steps = cluster.front()->steps;
+        std::map<uint64_t, std::vector<std::string>> by_seed;
+        for (const Run* r : cluster) {
+          m.push_back(r->metrics);
+          wall.push_back(r->wall_s);
+          row.seeds.push_back(r->seed);
+          row.runs.push_back(r->path);
+          row.steps = std::min(row.steps, r->steps);
+          experiment_seeds.insert(r->seed);
+          by_seed[r->seed].push_back(r->path);
+          if (!first || r->path < first->path) first = r;
+        }
+        for (const auto& [seed, paths] : by_seed) {
+          if (paths.size() < 2) continue;
+          std::string w = row.experiment + ", " + row.method + ": seed " + std::to_string(seed) + " appears " +
+                          std::to_string(paths.size()) + " times (";
+          for (size_t i = 0; i < paths.size(); ++i) w += (i ? ", " : "") + paths[i];
+          t.warnings.push_back(w + "); its mean counts that seed more than once");
+          row.duplicate_seeds.push_back(seed);
+        }
+        aggregate(m, row);
+        row.wall_s = mean_std(wall).mean;
+        t.groups.push_back(std::move(row));
+      }
     }
     // The same test screens for every method of a seed: each distinct seed once. The classical
     // controllers drive the AO env only: other envs' experiments get no reference rows.
@@ -302,6 +366,29 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
   return t;
 }
 
+void check_run_logs(const ReportTable& t) {
+  for (const auto& row : t.groups)
+    for (const auto& dir : row.runs) {
+      const std::string file = dir + "/metrics.jsonl";
+      std::ifstream in(file);
+      if (!in) throw FileError(file + ": missing");
+      std::string line;
+      int previous = -1;
+      for (int n = 1; std::getline(in, line); ++n) {
+        const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        const auto where = file + ": line " + std::to_string(n);
+        if (!j.is_object()) throw FileError(where + " is not a JSON object");
+        if (!j.contains("epoch") || !j["epoch"].is_number_integer()) throw FileError(where + ": no integer 'epoch'");
+        if (!j.contains("steps") || !j["steps"].is_number_integer()) throw FileError(where + ": no integer 'steps'");
+        if (j["epoch"].get<int>() <= previous) throw FileError(where + ": epoch " + j["epoch"].dump() + " out of order");
+        previous = j["epoch"].get<int>();
+        for (const auto& [k, v] : j.items())
+          if (!v.is_number() && !v.is_null()) throw FileError(where + ": '" + k + "' is not a number");
+      }
+      if (previous < 0) throw FileError(file + ": no epoch records");
+    }
+}
+
 std::string report_markdown(const ReportTable& t) {
   std::ostringstream s;
   s << "| experiment | method | seeds | coupling % | action fluctuation | return | Sm | steps |\n"
@@ -322,6 +409,10 @@ std::string report_markdown(const ReportTable& t) {
   }
   for (; ref < t.references.size(); ++ref) line(t.references[ref]);
   if (!t.skipped.empty()) s << "\nSkipped (no result.json): " << t.skipped.size() << " run folder(s)\n";
+  if (!t.warnings.empty()) {
+    s << "\nWarnings:\n";
+    for (const auto& w : t.warnings) s << "- " << w << "\n";
+  }
   return s.str();
 }
 
@@ -366,6 +457,7 @@ nlohmann::json report_json(const ReportTable& t) {
     if (r.reference) {
       j["episodes"] = r.episodes;
     } else {
+      j["duplicate_seeds"] = r.duplicate_seeds;
       j["steps"] = r.steps;
       j["wall_s_mean"] = num(r.wall_s);
     }
@@ -374,7 +466,7 @@ nlohmann::json report_json(const ReportTable& t) {
   nlohmann::json groups = nlohmann::json::array(), references = nlohmann::json::array();
   for (const auto& r : t.groups) groups.push_back(row_json(r));
   for (const auto& r : t.references) references.push_back(row_json(r));
-  return {{"groups", groups}, {"references", references}, {"skipped", t.skipped}};
+  return {{"groups", groups}, {"references", references}, {"skipped", t.skipped}, {"warnings", t.warnings}};
 }
 
 }  // namespace sapps

@@ -61,14 +61,21 @@ struct ReportRow {
   int64_t steps = -1;       // method rows: fewest env steps of its runs; -1 for references
   double wall_s = std::numeric_limits<double>::quiet_NaN();  // method rows: mean training time
   int episodes = 0;         // reference rows: test episodes per seed
+  std::vector<uint64_t> duplicate_seeds;  // method rows: seeds that more than one of its runs used
 };
 
 struct ReportTable {
   std::vector<ReportRow> groups;      // by experiment, then PPO, PPO+CAPS, PPO+SAPPS, LipsNet-G, LipsNet-L
   std::vector<ReportRow> references;  // by experiment, then in the order of ReportOptions::references
   std::vector<std::string> skipped;   // run folders without result.json (unfinished)
+  std::vector<std::string> warnings;  // mixed configurations split into rows, duplicate seeds
 };
 
+// Runs of one experiment and method whose configurations differ in any key but the seed, the output
+// folder, train.threads and train.checkpoint_every_epochs are reported as separate rows, each labelled
+// with its values of the differing keys, and a warning says so; a seed used by several runs of one
+// row is flagged (a warning and the row's duplicate_seeds).
+//
 // Finds the run folders (a folder with config.toml) in each of `dirs` (itself a run folder or searched
 // recursively), reads config.toml with load_train_config(path, {}, config_dir) and result.json, groups
 // and aggregates them, and evaluates the references on the distinct seeds of each experiment with the
@@ -76,6 +83,11 @@ struct ReportTable {
 // or a malformed result.json (naming the file); ConfigError for a bad config.toml.
 ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptions& options,
                          const std::string& config_dir);
+
+// The per-epoch logs (metrics.jsonl) of every run of the table's rows, as the plots read them: each
+// line a JSON object of numbers (or null) with integer epoch and steps, epochs increasing. Throws
+// FileError naming the file and line.
+void check_run_logs(const ReportTable& t);
 
 // The table for people: one row per method and experiment, then the references of that experiment.
 std::string report_markdown(const ReportTable& t);

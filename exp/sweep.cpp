@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "exp/run_folder.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps {
@@ -142,7 +143,7 @@ std::vector<SweepRun> expand_sweep(const SweepSpec& spec, const std::string& con
 
 std::vector<SweepRun> write_sweep(const SweepSpec& spec, const std::string& config_dir) {
   const std::vector<SweepRun> runs = expand_sweep(spec, config_dir);
-  fs::create_directories(spec.out_dir);
+  create_output_folder(spec.out_dir, "--out");
   nlohmann::json j = {{"config", spec.config}, {"sets", spec.sets}, {"grid", spec.grid}, {"seeds", spec.seeds}};
   for (const SweepRun& r : runs) j["runs"].push_back({{"index", r.index}, {"seed", r.seed}, {"dir", r.dir}, {"sets", r.sets}});
   write_file_atomically((fs::path(spec.out_dir) / "sweep.json").string(), j.dump(2) + "\n");

@@ -15,8 +15,11 @@
 #include "control/controller.hpp"
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/zip_verify.hpp"
 #include "envs/ao_env.hpp"
 #include "envs/frame_stack.hpp"
+#include "exp/config_diff.hpp"
+#include "exp/run_folder.hpp"
 #include "exp/train_config_io.hpp"
 #include "exp/tensorboard_writer.hpp"
 #include "exp/train_envs.hpp"
@@ -305,33 +308,128 @@ nlohmann::json eval_json(const EvalResult& r) {
           {"episodes", r.episodes}};
 }
 
+namespace {
+
+// The largest seed a config key can hold (the quadcopter's sim.seed, the test seeds).
+constexpr uint64_t kMaxSeed = 9'000'000'000'000'000'000ull;
+
+// Every epoch 0..epoch of metrics.jsonl must be there, once, before a resumed run appends to it:
+// a log with a gap cannot be repaired (the records are gone), so the resume is refused.
+void check_metrics_log(const std::string& dir, int epoch) {
+  const std::string file = dir + "/metrics.jsonl";
+  std::ifstream in(file);
+  if (!in) throw FileError(file + ": missing; the checkpoint is at epoch " + std::to_string(epoch) +
+                           " and its records cannot be rebuilt (start a new run in another --out)");
+  std::vector<int> seen(size_t(epoch) + 1, 0);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    const int e = j.is_object() && j.contains("epoch") && j["epoch"].is_number_integer() ? j["epoch"].get<int>() : -1;
+    if (e < 0) {
+      if (in.peek() == EOF) break;  // the half-written last line of a killed run
+      throw FileError(file + ": line " + std::to_string(n) + " is not an epoch record; the log cannot be trusted for --resume");
+    }
+    if (e <= epoch && seen[size_t(e)]++) throw FileError(file + ": line " + std::to_string(n) + " repeats epoch " + std::to_string(e));
+  }
+  for (int e = 0; e <= epoch; ++e)
+    if (!seen[size_t(e)])
+      throw FileError(file + ": epoch " + std::to_string(e) + " is missing (the checkpoint is at epoch " +
+                      std::to_string(epoch) + "); the log cannot be repaired, start a new run in another --out");
+}
+
+// The summary of a run whose checkpoint is its last: the stored result.json when it is there and
+// of this checkpoint (returned unchanged, not rewritten), else rebuilt from the last epoch's record
+// (a run killed after its last checkpoint and before result.json) and written.
+nlohmann::json finished_run_result(const std::string& dir, const LoadedPolicy::Progress& p, uint64_t seed) {
+  std::ifstream stored(dir + "/result.json");
+  if (stored) {
+    const nlohmann::json j = nlohmann::json::parse(stored, nullptr, false);
+    if (j.is_object() && j.contains("steps") && j["steps"].is_number_integer() && j["steps"].get<int64_t>() == p.steps)
+      return j;
+  }
+  nlohmann::json last;
+  std::ifstream in(dir + "/metrics.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.value("epoch", -1) == p.epoch) last = j;
+  }
+  if (!last.is_object() || !last.contains("test_return"))
+    throw FileError(dir + "/metrics.jsonl: the run is finished but result.json is missing and epoch " + std::to_string(p.epoch) +
+                    "'s record has no test metrics to rebuild it from (sapps eval --checkpoint measures them again)");
+  auto field = [&](const char* k) { return last.contains(k) ? last[k] : nlohmann::json(nullptr); };
+  auto finite = [&](const char* k) {
+    const nlohmann::json v = field(k);
+    return v.is_number() && std::isfinite(v.get<double>()) ? v : nlohmann::json(nullptr);
+  };
+  nlohmann::json out = {{"test_coupling_mean", finite("test_coupling_mean")},
+                        {"test_action_fluctuation", finite("test_action_fluctuation")},
+                        {"test_return", finite("test_return")},
+                        {"test_sm", finite("test_sm")},
+                        {"steps", p.steps},
+                        {"epochs", p.epoch},
+                        {"wall_s", field("wall_s")},
+                        {"steps_per_s", field("steps_per_s")},
+                        {"seed", seed},
+                        {"resumed_from_epoch", p.epoch},
+                        {"rebuilt_from", "metrics.jsonl"}};
+  write_file_atomically(dir + "/result.json", out.dump() + "\n");
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
                             std::ostream& progress, bool tty, const std::string& init_from) {
-  std::filesystem::create_directories(out_dir);
-  PpoRun run = make_ppo_run(c, seed);
-  run.out_dir = out_dir;
-  const bool have_checkpoint = std::filesystem::exists(out_dir + "/checkpoint.pt");
-  run.resume = resume && have_checkpoint;
-  if (!resume && have_checkpoint)
-    throw InputError(out_dir + " already holds a run (checkpoint.pt); use --resume to continue it or another --out");
+  // ---- everything that can be refused without touching the disk ----
+  const uint64_t test_span = c.eval.seed_offset + uint64_t(c.eval.episodes);
+  if (seed > kMaxSeed - test_span)
+    throw ConfigError("--seed", "must be at most " + std::to_string(kMaxSeed - test_span) +
+                                    " (the test episodes use seeds up to --seed + eval.seed_offset + eval.episodes)");
   if (resume && c.env.kind == "plant")
     throw InputError("--resume: a run on a plant cannot be resumed (its episodes cannot be replayed); start a new run, "
                      "e.g. from the checkpoint with --init-from");
-  if (!init_from.empty() && c.train.algorithm != "ppo")
-    throw InputError("--init-from: PPO runs only (train.algorithm = " + c.train.algorithm + ")");
-  if (!init_from.empty() && !std::filesystem::is_regular_file(init_from))
-    throw FileError(init_from + ": no such checkpoint (--init-from)");
-  run.init_from = run.resume ? "" : init_from;
-  if (run.resume && c.train.algorithm != "ppo")
+  if (resume && c.train.algorithm != "ppo")
     throw InputError("--resume: " + c.train.algorithm + " runs cannot be resumed exactly (their replay buffer is not "
                      "checkpointed); start a new run in another --out");
-  if (run.resume) {
-    // The stored configuration must be the one asked for: a resumed run is the same run.
-    const std::string stored = LoadedPolicy::stored_config(out_dir + "/checkpoint.pt");
-    if (stored != run.config_toml)
-      throw ConfigError("--resume", "the configuration differs from the one " + out_dir +
-                                        "/checkpoint.pt was trained with (see " + out_dir + "/config.toml)");
+  if (!init_from.empty() && c.train.algorithm != "ppo")
+    throw InputError("--init-from: PPO runs only (train.algorithm = " + c.train.algorithm + ")");
+  if (!init_from.empty() && !resume) {
+    try {
+      verify_zip_file(init_from);
+    } catch (const FileError& e) {
+      throw FileError(std::string("--init-from: ") + e.what());
+    }
   }
+
+  // ---- the folder: made, held by this process alone, and removed again if the run is refused ----
+  const bool created = create_output_folder(out_dir, "--out");
+  FreshFolderGuard guard(out_dir, created);
+  const RunFolderLock lock(out_dir);
+  PpoRun run = make_ppo_run(c, seed);
+  run.out_dir = out_dir;
+  const std::string ckpt = out_dir + "/checkpoint.pt";
+  const bool have_checkpoint = std::filesystem::exists(ckpt);
+  if (!resume && have_checkpoint) {
+    guard.disarm();
+    throw InputError(out_dir + " already holds a run (checkpoint.pt); use --resume to continue it or another --out");
+  }
+  if (resume) {
+    guard.disarm();  // a resumed folder is the user's: never removed
+    if (!have_checkpoint)
+      throw FileError(out_dir + ": --resume, but there is no checkpoint.pt to continue from (a fresh run needs no "
+                      "--resume; a run killed before its first checkpoint starts again without it)");
+    // The stored configuration must be the one asked for: a resumed run is the same run.
+    const std::string stored = LoadedPolicy::stored_config(ckpt);
+    if (const auto d = first_config_difference(stored, run.config_toml))
+      throw ConfigError(d->key, "--resume: the checkpoint was trained with " + d->key + " = " + d->a + ", this run asks for " +
+                                    d->b + " (" + out_dir + "/config.toml holds the run's configuration)");
+    const LoadedPolicy::Progress p = LoadedPolicy::stored_progress(ckpt);
+    check_metrics_log(out_dir, p.epoch);
+    if (p.steps >= c.train.total_steps) return finished_run_result(out_dir, p, seed);
+  }
+  run.resume = resume;
+  run.init_from = run.resume ? "" : init_from;
   write_file_atomically(out_dir + "/config.toml", run.config_toml);
 
   const TrainEnvs made(c);
@@ -368,6 +466,7 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     progress << buf << std::flush;
   };
   Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p, 0, &made); };
+  guard.disarm();  // from here on, what the run writes is its own record (kept, even if it fails later)
   TrainSummary s;
   if (c.train.algorithm == "ppo") {
     s = train_ppo(run, envs, evaluate, sink, show);

@@ -329,9 +329,9 @@ std::unique_ptr<PolicyView> load_offpolicy_policy(const std::string& path, int S
   if (!std::filesystem::exists(path)) throw FileError(path + ": checkpoint not found");
   // The bounds are placeholders: the actor's scale and bias buffers come from the checkpoint.
   const ActionBounds bounds(Box::uniform({A}, -1, 1));
+  torch::serialize::InputArchive in, nets, actor_in;
+  load_verified_archive(in, path);
   try {
-    torch::serialize::InputArchive in, nets, actor_in;
-    in.load_from(path);
     torch::Tensor t;
     in.read("algo", t);
     const std::string algo = read_bytes(t);

@@ -211,11 +211,7 @@ class ModelPolicy : public PolicyView {
 // checkpoint, which must have the same state and action sizes and the same networks.
 void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam& optimiser, RunningMeanStd& ret_rms) {
   torch::serialize::InputArchive in;
-  try {
-    in.load_from(path);
-  } catch (const c10::Error&) {
-    throw FileError(path + ": not a sapps checkpoint (--init-from)");
-  }
+  load_verified_archive(in, path);
   torch::Tensor layout;
   in.read("layout", layout);
   const int64_t s0 = layout[0].item<int64_t>(), a0 = layout[1].item<int64_t>();
@@ -293,7 +289,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   envs.reset(run.seed, obs, infos);
   if (run.resume && !ckpt_path.empty() && std::filesystem::exists(ckpt_path)) {
     torch::serialize::InputArchive in;
-    in.load_from(ckpt_path);
+    load_verified_archive(in, ckpt_path);
     torch::serialize::InputArchive m, o;
     in.read("model", m);
     model->load(m);
@@ -622,8 +618,8 @@ ActorCritic load_actor_critic(const std::string& path, int state_dim, int action
   if (!std::filesystem::exists(path)) throw FileError(path + ": " + "checkpoint not found");
   auto model = ActorCritic(run.network, run.regulariser, run.lipsnet, layout_of(run, state_dim, action_dim), action_dim);
   torch::serialize::InputArchive in, m;
+  load_verified_archive(in, path);
   try {
-    in.load_from(path);
     in.read("model", m);
     model->load(m);
   } catch (const c10::Error& e) {
@@ -643,13 +639,26 @@ std::string LoadedPolicy::stored_config(const std::string& path) {
   if (!std::filesystem::exists(path)) throw FileError(path + ": " + "checkpoint not found");
   torch::serialize::InputArchive in;
   torch::Tensor t;
+  load_verified_archive(in, path);
   try {
-    in.load_from(path);
     in.read("config", t);
   } catch (const c10::Error& e) {
     throw FileError(path + ": " + "not a sapps checkpoint: " + std::string(e.what_without_backtrace()));
   }
   return read_bytes(t);
+}
+
+LoadedPolicy::Progress LoadedPolicy::stored_progress(const std::string& path) {
+  torch::serialize::InputArchive in;
+  load_verified_archive(in, path);
+  try {
+    Progress p;
+    p.steps = read_i64(in, "steps");
+    p.epoch = int(read_i64(in, "epoch"));
+    return p;
+  } catch (const c10::Error& e) {
+    throw FileError(path + ": " + "not a PPO checkpoint (no steps / epoch): " + std::string(e.what_without_backtrace()));
+  }
 }
 
 double time_actor_inference_us(const PpoRun& run, int state_dim, int action_dim, int batch, int calls) {

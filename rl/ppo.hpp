@@ -91,6 +91,12 @@ class LoadedPolicy : public PolicyView {
                                             const PpoRun& run);
   // The TOML configuration saved in a checkpoint (to rebuild its env).
   static std::string stored_config(const std::string& checkpoint_path);
+  // How far the run of a checkpoint had got: env steps and completed epochs.
+  struct Progress {
+    int64_t steps = 0;
+    int epoch = 0;
+  };
+  static Progress stored_progress(const std::string& checkpoint_path);
   virtual ~LoadedPolicy() = default;
 };
 

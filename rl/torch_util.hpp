@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <string>
 
+#include "core/error.hpp"
+#include "core/zip_verify.hpp"
+
 namespace sapps {
 
 // Threads of the matrix products. Debian's libtorch calls BLAS through libblas.so.3: with OpenBLAS
@@ -29,6 +32,17 @@ inline void use_blas_threads(int n) {
   if (n == current) return;
   if (openblas) openblas(n);
   current = n;
+}
+
+// Every checkpoint is read through here: its CRC-32s are checked first (LibTorch does not check
+// them), so a corrupted file is refused by name instead of loading changed weights.
+inline void load_verified_archive(torch::serialize::InputArchive& in, const std::string& path) {
+  verify_zip_file(path);
+  try {
+    in.load_from(path);
+  } catch (const c10::Error& e) {
+    throw FileError(path + ": not a sapps checkpoint: " + std::string(e.what_without_backtrace()));
+  }
 }
 
 inline torch::Tensor bytes_tensor(const std::string& s) {

@@ -6,7 +6,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libeigen3-dev libfftw3-dev
   libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
-  libpng-dev
+  libpng-dev zlib1g-dev
   libtorch-dev libgloo-dev libopenblas0-pthread
   libmujoco-dev libqhull-dev
   clang-14 libclang-rt-14-dev

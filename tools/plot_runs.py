@@ -4,7 +4,6 @@ return (other envs) and the action fluctuation against env steps, mean ± std ov
 with the classical controllers' coupling as horizontal lines. Called by `sapps plot` and
 `sapps report --plot` with the report's JSON (`sapps report DIR`'s last line) and the output path;
 Debian's matplotlib (/usr/bin/python3)."""
-import csv
 import json
 import math
 import sys
@@ -16,12 +15,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def series(run_dir, column):
+    # metrics.jsonl, which sapps checked line by line before calling this script
     steps, values = [], []
-    with open(run_dir + "/metrics.csv", newline="") as f:
-        for row in csv.DictReader(f):
-            if row.get(column):
-                steps.append(int(float(row["steps"])))
-                values.append(float(row[column]))
+    with open(run_dir + "/metrics.jsonl") as f:
+        for line in f:
+            record = json.loads(line)
+            if record.get(column) is not None:
+                steps.append(int(record["steps"]))
+                values.append(float(record[column]))
     return dict(zip(steps, values))
 
 
