@@ -18,4 +18,13 @@ if(SAPPS_BUILD_TESTS)
   add_test(NAME Python.Tests COMMAND ${Python3_EXECUTABLE} -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tests -v)
   set_tests_properties(Python.Tests PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SAPPS_BINARY=$<TARGET_FILE:sapps>"
                        TIMEOUT 600)
+  # The same package against the real Gymnasium, each version in its own interpreter; skipped (exit 77)
+  # where ../shared/vendor is not beside the source tree.
+  foreach(version 0.29.1 1.3.0)
+    add_test(NAME Python.Gymnasium-${version}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/with_gymnasium.py ${version})
+    set_tests_properties(Python.Gymnasium-${version} PROPERTIES
+                         ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SAPPS_BINARY=$<TARGET_FILE:sapps>"
+                         SKIP_RETURN_CODE 77 TIMEOUT 600)
+  endforeach()
 endif()

@@ -15,8 +15,9 @@ Ids (also as "sapps/<id>"): WslAo-v0, QuadcopterHover-v0, QuadcopterHoverRealist
 tasks HalfCheetah-v4, Walker2d-v4, Hopper-v4, Ant-v4, Swimmer-v4, Reacher-v4. Keyword arguments:
 config (another preset or a .toml file), stack (AO frame stack), and any configuration key
 "section.name" (docs/config.md, docs/mujoco-config.md, docs/quadcopter-config.md) as a keyword.
-When gymnasium is importable the envs are gymnasium.Env subclasses, the ids are registered with
-gymnasium.make, and the spaces are gymnasium.spaces.Box; otherwise sapps.spaces.Box.
+When gymnasium is importable the envs are gymnasium.Env subclasses whose spec is Gymnasium's EnvSpec
+(the one gymnasium.make would give), the ids are registered with gymnasium.make, and the spaces are
+gymnasium.spaces.Box; otherwise sapps.spaces.Box and sapps.EnvSpec.
 """
 import numpy as np
 
@@ -57,14 +58,30 @@ def ids():
 
 
 class EnvSpec:
-    """What gymnasium.envs.registration.EnvSpec holds, for when gymnasium is absent."""
+    """The fields of gymnasium.envs.registration.EnvSpec that sapps fills, for when gymnasium is absent."""
 
     def __init__(self, id, kwargs):
-        self.id, self.kwargs, self.entry_point = id, dict(kwargs), "sapps:Env"
-        self.max_episode_steps = None
+        self.id, self.entry_point, self.kwargs = id, "sapps:Env", dict(kwargs)
+        self.reward_threshold = None
+        self.nondeterministic = False  # the same state, seed and actions give the same observations
+        self.max_episode_steps = None  # the envs truncate their episodes themselves
+
+    def make(self, **kwargs):
+        return Env(**dict(self.kwargs, **kwargs))
 
     def __repr__(self):
         return f"EnvSpec(id={self.id!r}, kwargs={self.kwargs!r})"
+
+
+def _spec(name, kwargs):
+    """The spec that gymnasium.make("sapps/<name>", **kwargs) gives its (unwrapped) env, so that sapps.make
+    and gymnasium.make describe an env alike and spec.make() builds it again."""
+    kwargs = dict(env_id=name, **kwargs)
+    if _gym is None:
+        return EnvSpec("sapps/" + name, kwargs)
+    return _gym.envs.registration.EnvSpec(id="sapps/" + name, entry_point="sapps:Env", nondeterministic=False,
+                                          max_episode_steps=None, order_enforce=False, disable_env_checker=True,
+                                          kwargs=kwargs)
 
 
 def _resolve(env_id):
@@ -108,16 +125,14 @@ class Env(_Base):
         self.action_space = _box(self._env.action_space)
         self.metadata = {"render_modes": [], "render_fps": 1.0 / dt}
         self.render_mode = None
-        self._spec = EnvSpec("sapps/" + name, dict(config=config, stack=stack, **kwargs))
+        # The arguments given, as gymnasium.make would record them (it replaces this spec with its own).
+        given = dict(kwargs)
+        if config is not None:
+            given["config"] = config
+        if stack:
+            given["stack"] = stack
+        self.spec = _spec(name, given)
         self.kind = self._env.kind
-
-    @property
-    def spec(self):
-        return getattr(self, "_registered_spec", None) or self._spec
-
-    @spec.setter
-    def spec(self, value):  # gymnasium.make sets it
-        self._registered_spec = value
 
     def reset(self, *, seed=None, options=None):
         if _gym is not None:
@@ -169,7 +184,9 @@ class VectorEnv:
 
 def make(env_id, **kwargs):
     """sapps.make("WslAo-v0", **config) -> Env."""
-    return Env(env_id, **kwargs)
+    env = Env(env_id, **kwargs)
+    env.spec = _spec(_resolve(env_id), kwargs)  # exactly the keywords given, as gymnasium.make records them
+    return env
 
 
 def make_vec(env_id, num_envs=1, threads=1, **kwargs):

@@ -1,7 +1,8 @@
-"""The Python package against its contract: the Gymnasium API (checked by hand: gymnasium is not a
-Debian package), equality with the C++ envs (`sapps env rollout`), zero-copy vector env with
-autoreset, thread-count independence, and bad actions. Run with /usr/bin/python3 and
-PYTHONPATH=<build>/python (ctest does both)."""
+"""The Python package against its contract: the Gymnasium API (checked by hand here, with or without
+gymnasium; by Gymnasium's own check_env in gymnasium_checks.py), seeded resets, equality with the C++
+envs (`sapps env rollout`), zero-copy vector env with autoreset, thread-count independence, and bad
+actions. Run with /usr/bin/python3 and PYTHONPATH=<build>/python (ctest does both; with_gymnasium.py
+runs it again under each vendored Gymnasium)."""
 import json
 import os
 import subprocess
@@ -81,6 +82,40 @@ class GymnasiumContract(unittest.TestCase):
             sapps.make("WslAo-v0", **{"atmosphere.velocityy": 5})
         with self.assertRaisesRegex(ValueError, "atmosphere.velocity"):
             sapps.make("WslAo-v0", **{"atmosphere.velocity": -5})
+
+
+class SeededReset(unittest.TestCase):
+    """reset(seed=s) starts the episode a fresh env starts with reset(seed=s), whatever ran before: what
+    Gymnasium's determinism checks assume."""
+
+    def check(self, env_id, **kwargs):
+        def seeded_episode(env):
+            obs, _ = env.reset(seed=5)
+            return [obs] + [env.step(scripted_action(env.action_space, t))[0] for t in range(3)]
+
+        used = sapps.make(env_id, **kwargs)
+        used.reset(seed=1)
+        for t in range(5):
+            used.step(scripted_action(used.action_space, 2 * t))
+        expected = seeded_episode(sapps.make(env_id, **kwargs))
+        for t, (a, b) in enumerate(zip(expected, seeded_episode(used))):
+            np.testing.assert_array_equal(a, b, f"{env_id}: observation {t} after reset(seed=5)")
+
+    def test_every_id_but_ao(self):
+        for env_id in sapps.ids():
+            if env_id != "WslAo-v0":
+                with self.subTest(env_id):
+                    self.check(env_id)
+
+    def test_ao_env_with_a_flat_mirror_at_reset(self):
+        self.check("WslAo-v0", stack=3, **{"episode.flat_mirror_at_reset": True})
+
+    # The AO env's seeded reset restarts its random streams and time but keeps the mirror's last shape
+    # (episode.flat_mirror_at_reset = false, the thesis preset), so the first observation depends on the
+    # previous episode. A fix belongs in envs/ao_env.cpp (flatten the mirror on a seeded reset).
+    @unittest.expectedFailure
+    def test_ao_env(self):
+        self.check("WslAo-v0", stack=3)
 
 
 class SameAsCpp(unittest.TestCase):

@@ -1,0 +1,217 @@
+"""sapps against the real Gymnasium, whichever version is importable (with_gymnasium.py runs this under
+0.29.1 and 1.3.0): gymnasium's own check_env on every id, from sapps.make and from gymnasium.make; the
+spec; the registration; and gymnasium.vector (sync and async, by hand and by id) stepping and
+resetting exactly as the single envs do. check_env's warnings are printed, not asserted on."""
+import collections
+import os
+import sys
+import unittest
+import warnings
+
+import numpy as np
+
+import gymnasium
+from gymnasium.envs.registration import EnvSpec
+from gymnasium.utils.env_checker import check_env
+
+import sapps
+
+GYMNASIUM_1 = int(gymnasium.__version__.split(".")[0]) >= 1
+
+
+def scripted_action(space, t):
+    """The action of `sapps env rollout`: low + (high - low) * ((7t + 3j) mod 11) / 10."""
+    j = np.arange(space.shape[0])
+    return space.low + (space.high - space.low) * (((7 * t + 3 * j) % 11) / 10.0)
+
+
+class Version(unittest.TestCase):
+    def test_the_vendored_gymnasium_is_the_one_imported(self):
+        expected = os.environ.get("SAPPS_EXPECT_GYMNASIUM")
+        if expected:
+            self.assertEqual(gymnasium.__version__, expected, gymnasium.__file__)
+        self.assertIs(sapps._gym, gymnasium)
+
+
+class CheckEnv(unittest.TestCase):
+    """gymnasium.utils.env_checker.check_env raises on an API violation and warns about style."""
+
+    seen = collections.defaultdict(set)  # warning -> ids, printed once at the end
+
+    def check(self, label, make):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            env = make()
+            check_env(env)
+            env.close()
+        for w in caught:
+            self.seen[str(w.message).strip()].add(label)
+
+    @classmethod
+    def tearDownClass(cls):
+        print(f"\ncheck_env warnings under Gymnasium {gymnasium.__version__}:", file=sys.stderr)
+        for message, labels in sorted(cls.seen.items()):
+            print(f"  [{len(labels)}] {message[:160]}  ({', '.join(sorted(labels)[:3])}, ...)", file=sys.stderr)
+
+    def test_sapps_make_every_id(self):
+        for env_id in sapps.ids():
+            with self.subTest(env_id):
+                self.check("sapps.make " + env_id, lambda: sapps.make(env_id))
+
+    def test_gymnasium_make_every_id(self):
+        for env_id in sapps.ids():
+            with self.subTest(env_id):
+                self.check("gymnasium.make " + env_id, lambda: gymnasium.make("sapps/" + env_id))
+
+    def test_with_keywords(self):
+        # A flat mirror at reset: by default the AO env's seeded reset keeps the last episode's mirror
+        # shape, which a frame stack shows and Gymnasium 1's step-determinism check catches
+        # (test_sapps.SeededReset.test_ao_env).
+        kwargs = dict(stack=3, **{"atmosphere.velocity": 50, "episode.flat_mirror_at_reset": True})
+        self.check("sapps.make WslAo-v0 stack=3", lambda: sapps.make("WslAo-v0", **kwargs))
+        self.check("gymnasium.make WslAo-v0 stack=3", lambda: gymnasium.make("sapps/WslAo-v0", **kwargs))
+
+
+class Spec(unittest.TestCase):
+    def test_sapps_make_gives_gymnasiums_spec(self):
+        for env_id in sapps.ids():
+            with self.subTest(env_id):
+                env = sapps.make(env_id)
+                self.assertIsInstance(env, gymnasium.Env)
+                self.assertIsInstance(env.spec, EnvSpec)
+                self.assertFalse(env.spec.nondeterministic)
+                # The same spec as gymnasium.make gives its unwrapped env.
+                self.assertEqual(env.spec, gymnasium.make("sapps/" + env_id).unwrapped.spec)
+
+    def test_spec_keeps_the_keywords_and_makes_the_env_again(self):
+        kwargs = dict(stack=3, **{"atmosphere.velocity": 50})
+        env = sapps.make("sapps/WslAo-v0", **kwargs)
+        self.assertEqual(env.spec.id, "sapps/WslAo-v0")
+        self.assertEqual(env.spec.kwargs, dict(env_id="WslAo-v0", **kwargs))
+        self.assertEqual(env.spec, gymnasium.make("sapps/WslAo-v0", **kwargs).unwrapped.spec)
+        again = env.spec.make()
+        self.assertEqual(again.observation_space, env.observation_space)
+        np.testing.assert_array_equal(again.reset(seed=4)[0], env.reset(seed=4)[0])
+
+    def test_env_constructed_directly_has_a_spec(self):
+        env = sapps.Env("WslAo-v0", stack=2)
+        self.assertIsInstance(env.spec, EnvSpec)
+        self.assertEqual(env.spec.kwargs, {"env_id": "WslAo-v0", "stack": 2})
+        self.assertEqual(env.spec.make().observation_space, env.observation_space)
+
+
+class Registration(unittest.TestCase):
+    def test_every_id_is_registered(self):
+        for env_id in sapps.ids():
+            self.assertIn("sapps/" + env_id, gymnasium.registry)
+            self.assertEqual(gymnasium.spec("sapps/" + env_id).entry_point, "sapps:Env")
+
+    def test_gymnasium_make(self):
+        env = gymnasium.make("sapps/QuadcopterHover-v0")
+        self.assertIsInstance(env.unwrapped, sapps.Env)
+        self.assertIsInstance(env.action_space, gymnasium.spaces.Box)
+        self.assertEqual(env.action_space.shape, (1,))
+        self.assertEqual(env.spec.id, "sapps/QuadcopterHover-v0")
+        obs, info = env.reset(seed=3)
+        self.assertIsNotNone(env.unwrapped._np_random)  # gymnasium.Env.reset(seed) ran
+        result = env.step(np.array([0.1]))
+        self.assertEqual(len(result), 5)
+        self.assertEqual(result[0].shape, (2,))
+        ao = gymnasium.make("sapps/WslAo-v0", stack=3, **{"atmosphere.velocity": 50})
+        self.assertEqual(ao.observation_space.shape, (3 * (25 + 9),))
+
+
+def reference(env_id, num_envs, seed, steps, next_step):
+    """What a vector env of `num_envs` sapps.make envs must return, stepped one env at a time: env i
+    reset with seed + i, actions scripted_action(t + i), ended envs reset without a seed, either in the
+    same step (the final observation kept aside) or, in Gymnasium 1's default, in the next step (reward
+    0, not ended)."""
+    envs = [sapps.make(env_id) for _ in range(num_envs)]
+    first = np.stack([env.reset(seed=seed + i)[0] for i, env in enumerate(envs)])
+    pending = [False] * num_envs
+    trace = []
+    for t in range(steps):
+        rows = []
+        for i, env in enumerate(envs):
+            final = None
+            if pending[i]:
+                obs, _ = env.reset()
+                reward, terminated, truncated, pending[i] = 0.0, False, False, False
+            else:
+                obs, reward, terminated, truncated, _ = env.step(scripted_action(env.action_space, t + i))
+                if terminated or truncated:
+                    if next_step:
+                        pending[i] = True
+                    else:
+                        final, (obs, _) = obs, env.reset()
+            rows.append((obs, reward, terminated, truncated, final))
+        trace.append(rows)
+    return first, trace
+
+
+class Vector(unittest.TestCase):
+    NUM_ENVS, SEED = 3, 11
+
+    def run_and_compare(self, envs, env_id, steps):
+        mode = envs.metadata.get("autoreset_mode")
+        next_step = GYMNASIUM_1 and getattr(mode, "value", mode) == "NextStep"
+        first, trace = reference(env_id, self.NUM_ENVS, self.SEED, steps, next_step)
+        obs, infos = envs.reset(seed=self.SEED)
+        np.testing.assert_array_equal(obs, first)
+        ended = 0
+        for t, rows in enumerate(trace):
+            actions = np.stack([scripted_action(envs.single_action_space, t + i) for i in range(self.NUM_ENVS)])
+            obs, rewards, terminated, truncated, infos = envs.step(actions)
+            np.testing.assert_array_equal(obs, np.stack([r[0] for r in rows]), f"{env_id} step {t}")
+            np.testing.assert_array_equal(rewards, [r[1] for r in rows], f"{env_id} step {t}")
+            np.testing.assert_array_equal(terminated, [r[2] for r in rows], f"{env_id} step {t}")
+            np.testing.assert_array_equal(truncated, [r[3] for r in rows], f"{env_id} step {t}")
+            key = "final_obs" if GYMNASIUM_1 else "final_observation"
+            for i, row in enumerate(rows):
+                if row[4] is not None:
+                    np.testing.assert_array_equal(infos[key][i], row[4], f"{env_id} step {t} env {i}")
+            ended += int(np.sum(terminated | truncated))
+        self.assertGreater(ended, 0, "no episode ended: the resets were not exercised")
+        envs.close()
+
+    def sync(self, env_id, **kwargs):
+        return gymnasium.vector.SyncVectorEnv([lambda: sapps.make(env_id) for _ in range(self.NUM_ENVS)], **kwargs)
+
+    def test_sync_vector_env(self):
+        for env_id, steps in (("QuadcopterHover-v0", 230), ("Hopper-v4", 120)):
+            with self.subTest(env_id):
+                self.run_and_compare(self.sync(env_id), env_id, steps)
+
+    @unittest.skipUnless(GYMNASIUM_1, "Gymnasium 1's autoreset modes")
+    def test_sync_vector_env_same_step_autoreset(self):
+        envs = self.sync("QuadcopterHover-v0", autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP)
+        self.run_and_compare(envs, "QuadcopterHover-v0", 230)
+
+    def test_async_vector_env(self):
+        envs = gymnasium.vector.AsyncVectorEnv([lambda: sapps.make("QuadcopterHover-v0") for _ in range(self.NUM_ENVS)])
+        self.run_and_compare(envs, "QuadcopterHover-v0", 120)
+
+    def test_by_id(self):
+        if GYMNASIUM_1:
+            envs = gymnasium.make_vec("sapps/QuadcopterHover-v0", num_envs=self.NUM_ENVS, vectorization_mode="sync")
+        else:
+            envs = gymnasium.vector.make("sapps/QuadcopterHover-v0", num_envs=self.NUM_ENVS, asynchronous=False)
+        self.assertEqual(envs.single_observation_space, sapps.make("QuadcopterHover-v0").observation_space)
+        self.run_and_compare(envs, "QuadcopterHover-v0", 120)
+
+    def test_ao_by_id_with_keywords(self):
+        kwargs = dict(stack=3, **{"atmosphere.velocity": 50})
+        if GYMNASIUM_1:
+            envs = gymnasium.make_vec("sapps/WslAo-v0", num_envs=2, vectorization_mode="sync", **kwargs)
+        else:
+            envs = gymnasium.vector.make("sapps/WslAo-v0", num_envs=2, asynchronous=False, **kwargs)
+        obs, _ = envs.reset(seed=0)
+        self.assertEqual(obs.shape, (2, 3 * (25 + 9)))
+        self.assertTrue(envs.observation_space.contains(obs))
+        obs, rewards, *_ = envs.step(envs.action_space.sample())
+        self.assertEqual(rewards.shape, (2,))
+        envs.close()
+
+
+if __name__ == "__main__":
+    unittest.main()
