@@ -100,6 +100,37 @@ bool is_choice(const std::string& choices, const std::string& v) {
   }
 }
 
+// Offset of the first byte that is not part of well-formed UTF-8 (no overlong forms, surrogates or
+// code points above U+10FFFF), or npos. TOML files hold only such text, so a value that is not could
+// not be written back.
+std::size_t first_bad_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = s[i];
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t n = 0;                   // continuation bytes
+    unsigned char lo = 0x80, hi = 0xBF;  // allowed range of the first of them
+    if (c >= 0xC2 && c <= 0xDF) n = 1;
+    else if (c == 0xE0) n = 2, lo = 0xA0;
+    else if (c == 0xED) n = 2, hi = 0x9F;
+    else if (c >= 0xE1 && c <= 0xEF) n = 2;
+    else if (c == 0xF0) n = 3, lo = 0x90;
+    else if (c == 0xF4) n = 3, hi = 0x8F;
+    else if (c >= 0xF1 && c <= 0xF3) n = 3;
+    else return i;
+    if (s.size() - i <= n) return i;  // cut short
+    for (std::size_t k = 1; k <= n; ++k) {
+      const unsigned char b = s[i + k];
+      if (k == 1 ? (b < lo || b > hi) : (b < 0x80 || b > 0xBF)) return i;
+    }
+    i += n + 1;
+  }
+  return std::string::npos;
+}
+
 std::string located(const std::string& file, const toml::source_region& where) {
   const auto& b = where.begin;
   return " (at " + file + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ")";
@@ -239,6 +270,8 @@ ConfigValue check(const ConfigKeyInfo& k, const ConfigValue& v, const std::strin
     case ConfigKind::text: {
       if (!std::holds_alternative<std::string>(v)) throw wrong_type();
       const std::string& s = std::get<std::string>(v);
+      if (const std::size_t bad = first_bad_utf8(s); bad != std::string::npos)
+        throw ConfigError(k.name, "is not valid UTF-8 text (byte " + std::to_string(bad) + " of the value)" + where);
       if (k.kind == ConfigKind::choice && !is_choice(k.choices, s))
         throw ConfigError(k.name, "must be " + describe_allowed(k) + ", got " + toml_quote(s) + where);
       return v;
