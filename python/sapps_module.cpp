@@ -5,8 +5,8 @@
 //  VectorEnv(preset, overrides, config_dir, n, threads, stack)
 //      step(actions) -> (obs, rewards, terminated, truncated, infos): obs, rewards and the flags are
 //      numpy views of buffers this object owns (no copy), rewritten in place by the next step; infos
-//      is a dict of arrays; ended envs are reset at once (autoreset) and infos["final_observation"]
-//      holds their last observations (infos["_final_observation"] the mask).
+//      is a dict of arrays with their "_key" masks; ended envs are reset at once (autoreset) and
+//      infos["final_observation"] holds their last observations (infos["_final_observation"] the mask).
 //  Policy(path)   a deployed .sapps actor (python/policy_binding.cpp)
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -34,8 +34,8 @@ py::dict info_dict(const Info& info) {
   return d;
 }
 
-// The infos of N envs as one dict: key → array of N values (NaN where an env lacks the key), keys in
-// the order the envs first give them.
+// The infos of N envs as one dict in Gymnasium's layout: key → array of N values (NaN where an env
+// lacks the key) and "_key" → which envs have it; keys in the order the envs first give them.
 py::dict info_arrays(const std::vector<Info>& infos) {
   std::vector<std::string> keys;
   for (const Info& info : infos)
@@ -44,8 +44,13 @@ py::dict info_arrays(const std::vector<Info>& infos) {
   py::dict d;
   for (const std::string& k : keys) {
     py::array_t<double> a(py::ssize_t(infos.size()));
-    for (size_t i = 0; i < infos.size(); ++i) a.mutable_data()[i] = infos[i].has(k) ? infos[i].get(k) : std::nan("");
+    py::array_t<bool> has(py::ssize_t(infos.size()));
+    for (size_t i = 0; i < infos.size(); ++i) {
+      has.mutable_data()[i] = infos[i].has(k);
+      a.mutable_data()[i] = infos[i].has(k) ? infos[i].get(k) : std::nan("");
+    }
     d[py::str(k)] = a;
+    d[py::str("_" + k)] = has;
   }
   return d;
 }

@@ -31,8 +31,16 @@ except ImportError:  # the envs work without it
 
 if _gym is not None:
     from gymnasium.spaces import Box
+
+    _GYMNASIUM_1 = int(_gym.__version__.split(".")[0]) >= 1
+    # Gymnasium 1 names the autoreset modes (its wrappers require the enum); 0.29's all reset at once.
+    _SAME_STEP = _gym.vector.AutoresetMode.SAME_STEP if _GYMNASIUM_1 else "same-step"
+    # Gymnasium 1's make_vec builds VectorEnv by default; 0.29's experimental one could not pass it the id.
+    _vector_entry_point = {"vector_entry_point": "sapps:VectorEnv"} if _GYMNASIUM_1 else {}
 else:
     from .spaces import Box
+
+    _GYMNASIUM_1, _SAME_STEP, _vector_entry_point = False, "same-step", {}
 
 __all__ = ["make", "make_vec", "ids", "Env", "VectorEnv", "Box", "Policy"]
 
@@ -81,7 +89,7 @@ def _spec(name, kwargs):
         return EnvSpec("sapps/" + name, kwargs)
     return _gym.envs.registration.EnvSpec(id="sapps/" + name, entry_point="sapps:Env", nondeterministic=False,
                                           max_episode_steps=None, order_enforce=False, disable_env_checker=True,
-                                          kwargs=kwargs)
+                                          kwargs=kwargs, **_vector_entry_point)
 
 
 def _resolve(env_id):
@@ -108,10 +116,7 @@ def _box(d):
                dtype=np.float64)
 
 
-_Base = _gym.Env if _gym is not None else object
-
-
-class Env(_Base):
+class Env(_gym.Env if _gym is not None else object):
     """One sapps env with the Gymnasium API. Observations are float64 arrays (the AO detector's are
     already quantised to the preset's obs dtype); actions are clipped to the box by the env."""
 
@@ -149,12 +154,14 @@ class Env(_Base):
         self._env = None
 
 
-class VectorEnv:
-    """N sapps envs stepped together on a C++ thread pool (EnvPool-style). step() returns numpy views
-    of buffers this object owns: no copies, rewritten in place by the next step (copy what you keep).
-    Ended envs reset at once; infos["final_observation"][i] is the last observation of env i's
-    episode (None where it did not end), infos["_final_observation"] the mask. Results do not depend
-    on `threads`."""
+class VectorEnv(_gym.vector.VectorEnv if _gym is not None else object):
+    """N sapps envs stepped together on a C++ thread pool (EnvPool-style); a gymnasium.vector.VectorEnv
+    when gymnasium is importable. step() returns numpy views of buffers this object owns: no copies,
+    rewritten in place by the next step (copy what you keep). Ended envs reset at once (same-step
+    autoreset); infos["final_observation"][i] is the last observation of env i's episode (None where it
+    did not end), infos["_final_observation"] the mask, and under Gymnasium 1 also its names final_obs
+    and final_info. Every info key has its "_key" mask; an ended env's infos are its last step's.
+    Results do not depend on `threads`."""
 
     def __init__(self, env_id="WslAo-v0", num_envs=1, threads=1, config=None, stack=0, **kwargs):
         name = _resolve(env_id)
@@ -170,16 +177,30 @@ class VectorEnv:
                                      shape=(n,) + so.shape, dtype=np.float64)
         self.action_space = Box(np.broadcast_to(sa.low, (n,) + sa.shape), np.broadcast_to(sa.high, (n,) + sa.shape),
                                 shape=(n,) + sa.shape, dtype=np.float64)
-        self.metadata = {"autoreset_mode": "same-step"}
+        self.metadata = {"autoreset_mode": _SAME_STEP}
+        self.render_mode = None
+        self.spec = None  # gymnasium.make_vec sets it
+        self.closed = False
+        self.is_vector_env = True  # what Gymnasium 0.29's wrappers look for
+        self.viewer = None  # Gymnasium 0.29's VectorEnv has one
 
     def reset(self, *, seed=None, options=None):
         return self._envs.reset(None if seed is None else int(seed))
 
     def step(self, actions):
-        return self._envs.step(np.asarray(actions, dtype=np.float64))
+        obs, rewards, terminated, truncated, infos = self._envs.step(np.asarray(actions, dtype=np.float64))
+        if _GYMNASIUM_1 and "final_observation" in infos:
+            # Gymnasium 1's same-step names beside the documented ones (its wrappers read these).
+            ended = infos["_final_observation"]
+            final_info = {k: (v & ended if k.startswith("_") else v) for k, v in infos.items()
+                          if not k.startswith(("final_", "_final_"))}
+            infos.update(final_obs=infos["final_observation"], _final_obs=ended, final_info=final_info,
+                         _final_info=ended)
+        return obs, rewards, terminated, truncated, infos
 
-    def close(self):
+    def close(self, **kwargs):
         self._envs = None
+        self.closed = True
 
 
 def make(env_id, **kwargs):
@@ -197,4 +218,4 @@ def make_vec(env_id, num_envs=1, threads=1, **kwargs):
 if _gym is not None:
     for _name in _IDS:
         if "sapps/" + _name not in _gym.registry:
-            _gym.register(id="sapps/" + _name, entry_point="sapps:Env", kwargs={"env_id": _name})
+            _gym.register(id="sapps/" + _name, entry_point="sapps:Env", kwargs={"env_id": _name}, **_vector_entry_point)

@@ -213,5 +213,67 @@ class Vector(unittest.TestCase):
         envs.close()
 
 
+class SappsVectorEnv(unittest.TestCase):
+    """sapps.make_vec (the C++ thread pool) is a gymnasium.vector.VectorEnv with same-step autoreset, so
+    Gymnasium's vector wrappers take it, and Gymnasium 1's make_vec builds it by id."""
+
+    def test_is_a_gymnasium_vector_env(self):
+        envs = sapps.make_vec("QuadcopterHover-v0", num_envs=3, threads=2)
+        self.assertIsInstance(envs, gymnasium.vector.VectorEnv)
+        self.assertIs(envs.unwrapped, envs)
+        self.assertEqual(envs.observation_space, gymnasium.vector.utils.batch_space(envs.single_observation_space, 3))
+        self.assertEqual(envs.action_space, gymnasium.vector.utils.batch_space(envs.single_action_space, 3))
+        if GYMNASIUM_1:
+            self.assertIs(envs.metadata["autoreset_mode"], gymnasium.vector.AutoresetMode.SAME_STEP)
+        envs.close()
+        envs.close()  # closing twice is allowed
+        self.assertTrue(envs.closed)
+
+    def test_info_masks_and_final_observations(self):
+        envs = sapps.make_vec("WslAo-v0", num_envs=2, **{"episode.steps": 4})
+        _, infos = envs.reset(seed=0)
+        np.testing.assert_array_equal(infos["_coupling"], [True, True])
+        for t in range(4):
+            obs, rewards, terminated, truncated, infos = envs.step(np.zeros((2, 9)))
+        self.assertTrue(truncated.all())
+        np.testing.assert_array_equal(infos["_coupling"], [True, True])
+        np.testing.assert_array_equal(infos["_final_observation"], [True, True])
+        if GYMNASIUM_1:  # Gymnasium 1's names as well
+            np.testing.assert_array_equal(infos["_final_obs"], [True, True])
+            np.testing.assert_array_equal(infos["final_obs"][1], infos["final_observation"][1])
+            np.testing.assert_array_equal(infos["_final_info"], [True, True])
+            np.testing.assert_array_equal(infos["final_info"]["coupling"], infos["coupling"])
+            np.testing.assert_array_equal(infos["final_info"]["_coupling"], [True, True])
+
+    def test_record_episode_statistics(self):
+        if GYMNASIUM_1:
+            wrapper = gymnasium.wrappers.vector.RecordEpisodeStatistics
+        else:
+            wrapper = gymnasium.wrappers.RecordEpisodeStatistics
+        envs = wrapper(sapps.make_vec("QuadcopterHover-v0", num_envs=3))
+        envs.reset(seed=0)
+        returns = np.zeros(3)
+        for t in range(100):  # one 100-step episode
+            _, rewards, _, truncated, infos = envs.step(np.full((3, 1), 0.05))
+            returns += rewards
+        self.assertTrue(truncated.all())
+        np.testing.assert_array_equal(infos["_episode"], [True, True, True])
+        np.testing.assert_allclose(infos["episode"]["r"], returns, rtol=1e-5)  # 0.29 sums in float32
+        np.testing.assert_array_equal(infos["episode"]["l"], [100, 100, 100])
+
+    @unittest.skipUnless(GYMNASIUM_1, "Gymnasium 1's make_vec and vector_entry_point")
+    def test_make_vec_by_id_builds_it(self):
+        envs = gymnasium.make_vec("sapps/QuadcopterHover-v0", num_envs=3, threads=2)
+        self.assertIsInstance(envs.unwrapped, sapps.VectorEnv)
+        self.assertEqual(envs.spec.id, "sapps/QuadcopterHover-v0")
+        direct = sapps.make_vec("QuadcopterHover-v0", num_envs=3)
+        np.testing.assert_array_equal(envs.reset(seed=4)[0], direct.reset(seed=4)[0])
+        for t in range(120):
+            actions = np.full((3, 1), 0.01 * (t % 7))
+            a, b = envs.step(actions), direct.step(actions)
+            for x, y in zip(a[:4], b[:4]):
+                np.testing.assert_array_equal(x, y)
+
+
 if __name__ == "__main__":
     unittest.main()

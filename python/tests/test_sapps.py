@@ -160,9 +160,28 @@ class Vector(unittest.TestCase):
         self.assertTrue(truncated.all())  # 100-step episodes
         self.assertTrue(infos["_final_observation"].all())
         self.assertEqual(infos["final_observation"][0].shape, (2,))
+        # Gymnasium's layout: every info key comes with its "_key" mask of the envs that have it.
+        for key in ("height", "measured_height", "height_error", "velocity", "command", "active_command"):
+            np.testing.assert_array_equal(infos["_" + key], [True, True, True], key)
         # Autoreset: the returned obs are the next episodes' first ones (z ≈ 0.1), not the final ones.
         self.assertTrue(np.all(np.abs(obs[:, 0] - 0.1) <= 0.011))
         self.assertTrue(np.all(np.array([f[0] for f in infos["final_observation"]]) > 0.5))
+
+    # envs/vector_env.cpp steps each env into a thread_local Transition whose info it never clears, and
+    # the envs only set their keys: an AO vector env stepped earlier on the same thread leaves
+    # "coupling" etc. in a quadcopter vector env's infos. A fix belongs there (t.info.clear()).
+    @unittest.expectedFailure
+    def test_infos_hold_only_the_envs_own_keys(self):
+        ao = sapps.make_vec("WslAo-v0", num_envs=2)
+        ao.reset(seed=0)
+        ao.step(np.zeros((2, 9)))
+        envs = sapps.make_vec("QuadcopterHover-v0", num_envs=2)
+        envs.reset(seed=0)
+        infos = envs.step(np.zeros((2, 1)))[4]
+        single = sapps.make("QuadcopterHover-v0")
+        single.reset(seed=0)
+        own = set(single.step(np.zeros(1))[4])
+        self.assertEqual({k for k in infos if not k.startswith("_")}, own)
 
     def test_threads_do_not_change_results(self):
         runs = []
