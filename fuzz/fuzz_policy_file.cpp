@@ -1,6 +1,6 @@
 // libFuzzer target: any bytes given to the policy loader either load, or are refused with
 // PolicyFileError; nothing crashes, hangs or reads out of bounds (built with ASan and UBSan by
-// scripts/fuzz-policy.sh). A policy that loads must also act without fault.
+// scripts/fuzz.sh policy_file). A policy that loads must also act without fault.
 // Built with FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION the checksum is still computed but a mismatch
 // is ignored, so that mutations reach the checks behind it.
 #include <cstddef>
