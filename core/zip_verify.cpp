@@ -114,13 +114,24 @@ std::vector<ZipEntry> verify_zip(std::string_view bytes, const std::string& what
   if (r.le(eocd + 4, 2, "disk number") != 0 || r.le(eocd + 6, 2, "central directory disk") != 0 ||
       r.le(eocd + 8, 2, "entries on this disk") != entries)
     r.fail(eocd, "a multi-disk archive");
-  if (entries == 0xFFFF || cd_size == 0xFFFFFFFFu || cd_offset == 0xFFFFFFFFu) {
-    if (eocd < 20 || r.le(eocd - 20, 4, "ZIP64 locator") != kZip64Locator) r.fail(eocd, "ZIP64 values without a ZIP64 locator");
+  // A ZIP64 locator right before the end record is what readers (LibTorch's miniz) follow, whether
+  // or not the 32-bit fields overflowed: check it and take its values.
+  const bool zip64 = eocd >= 20 && r.le(eocd - 20, 4, "ZIP64 locator") == kZip64Locator;
+  if (!zip64 && (entries == 0xFFFF || cd_size == 0xFFFFFFFFu || cd_offset == 0xFFFFFFFFu))
+    r.fail(eocd, "ZIP64 values without a ZIP64 locator");
+  if (zip64) {
     const uint64_t z = r.le(eocd - 20 + 8, 8, "ZIP64 end record offset");
-    if (r.le(z, 4, "ZIP64 end record") != kZip64End) r.fail(z, "no ZIP64 end record where the locator points");
-    entries = r.le(z + 32, 8, "ZIP64 entry count");
-    cd_size = r.le(z + 40, 8, "ZIP64 central directory size");
-    cd_offset = r.le(z + 48, 8, "ZIP64 central directory offset");
+    if (z + 56 > eocd - 20 || r.le(z, 4, "ZIP64 end record") != kZip64End)
+      r.fail(eocd - 20 + 8, "no ZIP64 end record where the locator points");
+    const uint64_t entries64 = r.le(z + 32, 8, "ZIP64 entry count"), cd_size64 = r.le(z + 40, 8, "ZIP64 central directory size"),
+                   cd_offset64 = r.le(z + 48, 8, "ZIP64 central directory offset");
+    if ((entries != 0xFFFF && entries != entries64) || (cd_size != 0xFFFFFFFFu && cd_size != cd_size64) ||
+        (cd_offset != 0xFFFFFFFFu && cd_offset != cd_offset64) || r.le(z + 24, 8, "ZIP64 entries on this disk") != entries64)
+      r.fail(z, "the ZIP64 end record and the end record disagree");
+    if (cd_offset64 + cd_size64 != z) r.fail(z, "the central directory does not end where the ZIP64 end record starts");
+    entries = entries64, cd_size = cd_size64, cd_offset = cd_offset64;
+  } else if (cd_offset + cd_size != eocd) {
+    r.fail(eocd, "the central directory does not end where the end record starts");
   }
   r.need(cd_offset, cd_size, "the central directory");
   if (entries == 0) r.fail(eocd, "no entries");

@@ -40,6 +40,9 @@ class Policy {
   int obs_dim() const { return obs_dim_; }
   int action_dim() const { return action_dim_; }
   int stack() const { return stack_; }
+  // The action box the policy clips to (the env's, as float32).
+  const AlignedVector<float>& action_low() const { return low_; }
+  const AlignedVector<float>& action_high() const { return high_; }
   int state_dim() const { return int(state_.size()); }
   // The network's input of the last act() (the stacked, normalised state) until prepare() moves it on; for tests.
   const AlignedVector<float>& state() const { return state_; }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -286,6 +287,8 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
 }
 
 PolicyModel read_policy_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw PolicyFileError(path + ": is a folder, not a policy file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw PolicyFileError(path + ": cannot open the policy file");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

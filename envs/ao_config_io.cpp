@@ -97,7 +97,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
 
     // [episode]
     KEY(episode, steps, closed(1, 1000000), "", "steps per episode (truncation)"),
-    KEY(episode, flat_mirror_at_reset, {}, "", "flatten the DM at every reset (false: it keeps the last action's shape)"),
+    KEY(episode, flat_mirror_at_reset, {}, "", "flatten the DM at every reset (false: an unseeded reset keeps the last action's shape; a seeded one always starts flat)"),
 
     // [shack_hartmann]
     KEY(shack_hartmann, lenslets, closed(2, 256), "", "lenslets across the pupil"),

@@ -111,7 +111,9 @@ class AoEnvImpl final : public AoEnv {
     } else if (c.atmosphere.enabled && (c.atmosphere.mode == "semi_dynamic" || !has_screen_)) {
       draw_screen();  // a new screen each episode (the reference repeats one: spec §12 item 10)
     }
-    if (c.episode.flat_mirror_at_reset) {
+    // A seeded reset starts the env afresh (Gymnasium's contract: the same seed, the same episode),
+    // so it flattens the mirror too; an unseeded one keeps the last shape unless the config says not.
+    if (seed || c.episode.flat_mirror_at_reset) {
       std::fill(actuators_.begin(), actuators_.end(), 0.0);
       if (zonal_) zonal_->reset();
     }

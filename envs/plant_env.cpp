@@ -23,6 +23,12 @@ std::string seconds_text(double s) {
   return buf;
 }
 
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
 std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 const json& field(const json& reply, const char* key, const std::string& what) {
@@ -40,16 +46,20 @@ bool boolean(const json& v, const std::string& name) {
   return v.get<bool>();
 }
 
-// {"shape": [2], "low": [...], "high": [...], "dtype": "float64"}; null bounds are unbounded.
-Box parse_box(const json& j, const std::string& name) {
+// {"shape": [2], "low": [...], "high": [...], "dtype": "float64"}; null bounds are unbounded (not
+// for actions: the policy scales its output to a finite box). Every low ≤ its high, at most 1e6 values.
+Box parse_box(const json& j, const std::string& name, bool finite_bounds) {
   if (!j.is_object()) throw PlantError(name + " is not an object");
   Box b;
   const json& shape = field(j, "shape", name);
   if (!shape.is_array() || shape.empty()) throw PlantError(name + ".shape is not a non-empty array");
+  long long values = 1;
   for (const auto& d : shape) {
     if (!d.is_number_integer() || d.get<long long>() < 1 || d.get<long long>() > 1000000)
       throw PlantError(name + ".shape has a bad entry: " + dump(d));
     b.shape.push_back(d.get<int>());
+    values *= d.get<long long>();
+    if (values > 1000000) throw PlantError(name + ".shape holds more than 1e6 values: " + dump(shape));
   }
   const double inf = std::numeric_limits<double>::infinity();
   auto bounds = [&](const char* key, double unbounded, std::vector<double>& out) {
@@ -61,6 +71,14 @@ Box parse_box(const json& j, const std::string& name) {
   };
   bounds("low", -inf, b.low);
   bounds("high", inf, b.high);
+  for (size_t i = 0; i < b.low.size(); ++i) {
+    const std::string at = "[" + std::to_string(i) + "]";
+    if (finite_bounds && !(std::isfinite(b.low[i]) && std::isfinite(b.high[i])))
+      throw PlantError(name + at + " must have finite low and high: [" + number_text(b.low[i]) + ", " +
+                       number_text(b.high[i]) + "]");
+    if (!(b.low[i] <= b.high[i]))
+      throw PlantError(name + at + ": low " + number_text(b.low[i]) + " is above high " + number_text(b.high[i]));
+  }
   if (j.contains("dtype")) {
     if (!j["dtype"].is_string()) throw PlantError(name + ".dtype is not a string");
     b.dtype = j["dtype"].get<std::string>();
@@ -98,8 +116,8 @@ PlantEnv::PlantEnv(PlantLink link, PlantTimeouts timeouts) : link_(std::move(lin
     if (!version.is_number_integer() || version.get<long long>() != kPlantProtocolVersion)
       throw PlantError("protocol version mismatch: the plant speaks " + dump(version) + ", sapps speaks " +
                        std::to_string(kPlantProtocolVersion));
-    obs_space_ = parse_box(field(reply, "observation_space", what), "observation_space");
-    action_space_ = parse_box(field(reply, "action_space", what), "action_space");
+    obs_space_ = parse_box(field(reply, "observation_space", what), "observation_space", false);
+    action_space_ = parse_box(field(reply, "action_space", what), "action_space", true);
     if (reply.contains("plant") && reply["plant"].is_string()) plant_name_ = reply["plant"].get<std::string>();
     if (reply.contains("rate_hz")) rate_hz_ = number(reply["rate_hz"], "rate_hz");
     if (reply.contains("max_steps")) max_steps_ = int(number(reply["max_steps"], "max_steps"));

@@ -83,6 +83,7 @@ void VectorEnv::step(const std::vector<double>& actions, VectorStep& out) {
   pool_.parallel_for(n, [&](int i) {
     try {
       thread_local Transition t;
+      t.info.clear();  // the thread's last env may have been another kind, with other keys
       std::vector<double> a(actions.begin() + size_t(i) * act_dim_, actions.begin() + size_t(i + 1) * act_dim_);
       envs_[i]->step(a, t);
       out.rewards[i] = t.reward;

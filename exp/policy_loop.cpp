@@ -29,7 +29,8 @@ int64_t now_ns() {
 }  // namespace
 
 nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig& c, const PolicyLoopOptions& o) {
-  if (!(o.rate_hz > 0 && o.rate_hz <= 1e6)) throw ConfigError("--rate-hz", "must be in (0, 1e6]");
+  // Below 1 Hz a loop of --steps periods would sit for hours (1e-9 Hz: one period per 32 years).
+  if (!(o.rate_hz >= 1 && o.rate_hz <= 1e6)) throw ConfigError("--rate-hz", "must be in [1, 1e6]");
   if (o.steps < 1) throw ConfigError("--steps", "must be >= 1");
   Policy policy = Policy::load(policy_file);
   const std::unique_ptr<Env> env = TrainEnvs(c).make_unstacked(0, o.seed);
@@ -37,6 +38,14 @@ nlohmann::json run_policy_loop(const std::string& policy_file, const TrainConfig
     throw InputError(policy_file + ": the policy reads " + std::to_string(policy.obs_dim()) + " observations and acts on " +
                      std::to_string(policy.action_dim()) + "; this env has " +
                      std::to_string(env->observation_space().size()) + " and " + std::to_string(env->action_space().size()));
+  // The policy clips to the box it was exported with: another box would send actions this env never allows.
+  const Box& box = env->action_space();
+  for (int j = 0; j < policy.action_dim(); ++j)
+    if (policy.action_low()[size_t(j)] != float(box.low[size_t(j)]) || policy.action_high()[size_t(j)] != float(box.high[size_t(j)]))
+      throw InputError(policy_file + ": action " + std::to_string(j) + " is clipped to [" +
+                       std::to_string(policy.action_low()[size_t(j)]) + ", " + std::to_string(policy.action_high()[size_t(j)]) +
+                       "] by the policy, the env's box is [" + std::to_string(box.low[size_t(j)]) + ", " +
+                       std::to_string(box.high[size_t(j)]) + "]");
   std::vector<double> obs, action(size_t(policy.action_dim()));
   Info info;
   Transition t;

@@ -59,6 +59,14 @@ RunFolderLock::~RunFolderLock() {
   if (fd_ >= 0) ::close(fd_);  // closing drops the flock
 }
 
+FreshFolderGuard::FreshFolderGuard(std::string folder, bool created) : folder_(std::move(folder)), created_(created) {
+  if (created_) return;
+  std::error_code ec;
+  for (const char* f : {"config.toml", "metrics.csv", "metrics.jsonl", "events.out.tfevents.sapps", "replay.bin",
+                        "checkpoint.pt", "result.json"})
+    if (!fs::exists(fs::path(folder_) / f, ec)) new_files_.push_back((fs::path(folder_) / f).string());
+}
+
 FreshFolderGuard::~FreshFolderGuard() {
   if (!armed_) return;
   std::error_code ec;
@@ -66,9 +74,7 @@ FreshFolderGuard::~FreshFolderGuard() {
     fs::remove_all(folder_, ec);
     return;
   }
-  for (const char* f : {"config.toml", "metrics.csv", "metrics.jsonl", "events.out.tfevents.sapps", "replay.bin",
-                        "checkpoint.pt", "result.json"})
-    fs::remove(fs::path(folder_) / f, ec);
+  for (const auto& f : new_files_) fs::remove(f, ec);
 }
 
 }  // namespace sapps

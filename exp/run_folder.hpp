@@ -4,6 +4,7 @@
 // it ends, so a stale lock cannot block a later run), and removed again when a run is refused or
 // fails before it has written anything resumable.
 #include <string>
+#include <vector>
 
 namespace sapps {
 
@@ -25,11 +26,12 @@ class RunFolderLock {
 };
 
 // Removes what a run refused at its start leaves behind: the whole folder when this run created
-// it, else only the files a run writes (never anything else a user keeps there). No-op once
-// disarmed (the run got far enough to be resumed or reported).
+// it, else only the run files that were not there when the guard was made (never anything a user
+// or another run keeps there). Make it after taking the folder's lock. No-op once disarmed (the
+// run got far enough to be resumed or reported).
 class FreshFolderGuard {
  public:
-  FreshFolderGuard(std::string folder, bool created) : folder_(std::move(folder)), created_(created) {}
+  FreshFolderGuard(std::string folder, bool created);
   ~FreshFolderGuard();
   void disarm() { armed_ = false; }
   FreshFolderGuard(const FreshFolderGuard&) = delete;
@@ -39,6 +41,7 @@ class FreshFolderGuard {
   std::string folder_;
   bool created_;
   bool armed_ = true;
+  std::vector<std::string> new_files_;  // run files absent at construction
 };
 
 }  // namespace sapps

@@ -404,8 +404,8 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
 
   // ---- the folder: made, held by this process alone, and removed again if the run is refused ----
   const bool created = create_output_folder(out_dir, "--out");
+  const RunFolderLock lock(out_dir);  // before the guard: a refused second run must not touch the first's files
   FreshFolderGuard guard(out_dir, created);
-  const RunFolderLock lock(out_dir);
   PpoRun run = make_ppo_run(c, seed);
   run.out_dir = out_dir;
   const std::string ckpt = out_dir + "/checkpoint.pt";
@@ -438,6 +438,7 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   std::unique_ptr<EpochLogs> logs;
   bool logs_open = false;
   EpochSink sink = [&](const nlohmann::json& rec) {
+    guard.disarm();  // from its first record on, the run is kept, even if it fails later
     if (!logs_open) {
       // The first record after a resume is the epoch after the checkpoint's.
       logs = std::make_unique<EpochLogs>(out_dir, run.resume, rec.value("epoch", 0) - 1);
@@ -466,7 +467,6 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     progress << buf << std::flush;
   };
   Evaluator evaluate = [&](PolicyView& p) { return evaluate_policy(c, seed, p, 0, &made); };
-  guard.disarm();  // from here on, what the run writes is its own record (kept, even if it fails later)
   TrainSummary s;
   if (c.train.algorithm == "ppo") {
     s = train_ppo(run, envs, evaluate, sink, show);

@@ -93,8 +93,9 @@ class SimHover:
 
     def spaces(self):
         b = self.a.bound
+        low, high = (-b, b) if self.a.announce_action_box is None else self.a.announce_action_box
         return ({"shape": [2], "low": [None, -b], "high": [None, b], "dtype": "float64"},
-                {"shape": [1], "low": [-b], "high": [b], "dtype": "float64"})
+                {"shape": [1], "low": [low], "high": [high], "dtype": "float64"})
 
     def reset(self, seed):
         a = self.a
@@ -368,6 +369,8 @@ def main():
     p.add_argument("--delay-ms", type=float, default=0, metavar="D", help="answer every step D ms late")
     p.add_argument("--garbage-after", type=int, metavar="N", help="answer step N+1 onwards with a malformed line")
     p.add_argument("--protocol", type=int, default=PROTOCOL, help="protocol version to announce")
+    p.add_argument("--announce-action-box", type=float, nargs=2, metavar=("LOW", "HIGH"),
+                   help="announce this action box in hello (a plant that lies about its spaces)")
     a = p.parse_args()
     if a.sensor_sigma is None:  # QuadcopterConfig: noise.sensor_sigma = 0, realistic.sensor_sigma = 0.01
         a.sensor_sigma = 0.01 if a.realistic else 0.0

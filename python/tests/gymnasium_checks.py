@@ -64,10 +64,9 @@ class CheckEnv(unittest.TestCase):
                 self.check("gymnasium.make " + env_id, lambda: gymnasium.make("sapps/" + env_id))
 
     def test_with_keywords(self):
-        # A flat mirror at reset: by default the AO env's seeded reset keeps the last episode's mirror
-        # shape, which a frame stack shows and Gymnasium 1's step-determinism check catches
-        # (test_sapps.SeededReset.test_ao_env).
-        kwargs = dict(stack=3, **{"atmosphere.velocity": 50, "episode.flat_mirror_at_reset": True})
+        # A frame stack shows the mirror's shape at reset, which Gymnasium 1's determinism check
+        # compares across seeded resets (it caught the seeded reset that kept the last shape).
+        kwargs = dict(stack=3, **{"atmosphere.velocity": 50})
         self.check("sapps.make WslAo-v0 stack=3", lambda: sapps.make("WslAo-v0", **kwargs))
         self.check("gymnasium.make WslAo-v0 stack=3", lambda: gymnasium.make("sapps/WslAo-v0", **kwargs))
 

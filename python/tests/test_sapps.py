@@ -110,10 +110,8 @@ class SeededReset(unittest.TestCase):
     def test_ao_env_with_a_flat_mirror_at_reset(self):
         self.check("WslAo-v0", stack=3, **{"episode.flat_mirror_at_reset": True})
 
-    # The AO env's seeded reset restarts its random streams and time but keeps the mirror's last shape
-    # (episode.flat_mirror_at_reset = false, the thesis preset), so the first observation depends on the
-    # previous episode. A fix belongs in envs/ao_env.cpp (flatten the mirror on a seeded reset).
-    @unittest.expectedFailure
+    # The thesis preset (episode.flat_mirror_at_reset = false): a seeded reset used to keep the mirror's
+    # last shape, so the first observation depended on the previous episode; it now starts flat.
     def test_ao_env(self):
         self.check("WslAo-v0", stack=3)
 
@@ -167,10 +165,8 @@ class Vector(unittest.TestCase):
         self.assertTrue(np.all(np.abs(obs[:, 0] - 0.1) <= 0.011))
         self.assertTrue(np.all(np.array([f[0] for f in infos["final_observation"]]) > 0.5))
 
-    # envs/vector_env.cpp steps each env into a thread_local Transition whose info it never clears, and
-    # the envs only set their keys: an AO vector env stepped earlier on the same thread leaves
-    # "coupling" etc. in a quadcopter vector env's infos. A fix belongs there (t.info.clear()).
-    @unittest.expectedFailure
+    # envs/vector_env.cpp steps each env into a thread_local Transition, whose info used to keep the
+    # keys of the env that thread stepped before ("coupling" of an AO env in a quadcopter's infos).
     def test_infos_hold_only_the_envs_own_keys(self):
         ao = sapps.make_vec("WslAo-v0", num_envs=2)
         ao.reset(seed=0)

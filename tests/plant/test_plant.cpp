@@ -4,12 +4,14 @@
 // caller's data as it was, and send the safe stop when the link is still up.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -344,3 +346,34 @@ TEST(Plant, PlantThatNeverReadsCannotKillSappsBySigpipe) {
 TEST(Plant, MissingProgramIsAClearError) {
   EXPECT_THROW(PlantLink::spawn({"/nonexistent/plant"}), PlantError);
 }
+
+namespace {
+
+// A plant whose hello announces an action box with low > high is refused at the handshake, and
+// safely stopped, instead of being trained on (issue 11).
+TEST(Plant, HelloWithAnInvertedActionBoxIsRefused) {
+  const std::string log = temp_file("bad_box");
+  try {
+    PlantEnv env(PlantLink::spawn(bridge({"--announce-action-box", "0.5", "-0.5", "--log", log})));
+    FAIL() << "accepted";
+  } catch (const PlantError& e) {
+    EXPECT_NE(std::string(e.what()).find("action_space[0]: low 0.5"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(count(read_lines(log), "step"), 0);
+  // Through the binary: the run stops before any training, nothing is left behind.
+  const std::string out = ::testing::TempDir() + "sapps_plant_bad_box_run_" + std::to_string(::getpid());
+  std::filesystem::remove_all(out);
+  const std::string cmd = std::string(SAPPS_BINARY) +
+                          " train --config quadcopter/ppo --set env.kind=plant --set train.envs=1 --set 'plant.command=" +
+                          kPython + " " + kBridge + " --announce-action-box 0.5 -0.5' --out " + out + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string text;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) text += buf;
+  const int status = pclose(p);
+  EXPECT_NE(WEXITSTATUS(status), 0) << text;
+  EXPECT_NE(text.find("low 0.5 is above high -0.5"), std::string::npos) << text;
+  EXPECT_FALSE(std::filesystem::exists(out + "/checkpoint.pt")) << text;
+}
+
+}  // namespace

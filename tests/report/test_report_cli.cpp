@@ -78,3 +78,40 @@ TEST(ReportCli, FlatMirrorBesideTheRuns) {
 }
 
 }  // namespace
+
+namespace {
+
+// Runs of another length or learning rate never share a mean: they are split into rows, with a
+// warning; a seed used twice in one row is flagged (issue 11: 100 k–500 k steps and another lr were
+// pooled as "seeds 4" with seeds [0, 0, 0, 0]).
+TEST(ReportCli, MixedConfigurationsAreSplitAndDuplicateSeedsFlagged) {
+  const std::string root = fresh_dir("t");
+  const sapps::test::FakeResult r{0.5, 1, 10, 0.25, 100000, 60, 0};
+  for (const auto& [name, sets] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"a", {"train.total_steps=100000"}},
+           {"b", {"train.total_steps=500000"}},
+           {"c", {"train.total_steps=500000", "ppo.lr=1e-4"}},
+           {"d", {"train.total_steps=500000", "train.threads=2"}}}) {  // threads change nothing
+    sapps::test::write_config(root + "/runs/" + name, "ao/v50/sapps", sets);
+    sapps::test::write_result(root + "/runs/" + name, r);
+  }
+  const auto out = run_cli("report " + root + "/runs --references none");
+  ASSERT_EQ(out.code, 0) << out.out;
+  const auto& groups = out.last["groups"];
+  ASSERT_EQ(groups.size(), 3u) << out.out;
+  std::vector<int> sizes;
+  for (const auto& g : groups) sizes.push_back(g["n"].get<int>());
+  std::sort(sizes.begin(), sizes.end());
+  EXPECT_EQ(sizes, (std::vector<int>{1, 1, 2}));
+  bool labelled = false;
+  for (const auto& g : groups) labelled |= g["method"].get<std::string>().find("train.total_steps=") != std::string::npos;
+  EXPECT_TRUE(labelled) << out.out;
+  const std::string warnings = out.last["warnings"].dump();
+  EXPECT_NE(warnings.find("differ in ppo.lr, train.total_steps"), std::string::npos) << warnings;
+  EXPECT_NE(warnings.find("seed 0 appears 2 times"), std::string::npos) << warnings;
+  for (const auto& g : groups)
+    if (g["n"] == 2) EXPECT_EQ(g["duplicate_seeds"], nlohmann::json::array({0})) << g;
+  EXPECT_NE(out.out.find("warning: "), std::string::npos) << "warnings also on stderr";
+}
+
+}  // namespace
