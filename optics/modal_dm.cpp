@@ -1,5 +1,7 @@
 #include "optics/modal_dm.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 
@@ -14,10 +16,11 @@ ModalDmBasis zernike_dm_basis(const Grid& grid, const std::vector<double>& apert
   b.modes = zernike_basis(grid, count, diameter, first);
   int degree = 0;
   for (int k = 0; k < count; ++k) degree = std::max(degree, noll_to_nm(first + k).first);
-  b.polynomial_degree = degree;
+  const bool polynomial_form = degree <= kZernikeMaxPolynomialOrder;
+  b.polynomial_degree = polynomial_form ? degree : 0;
   b.polynomial_radius = 0.5 * diameter;
   for (int k = 0; k < count; ++k) {
-    b.polynomials.push_back(zernike_polynomial(first + k, degree));
+    if (polynomial_form) b.polynomials.push_back(zernike_polynomial(first + k, degree));
     b.names.push_back("Z" + std::to_string(first + k));
     double scale = 1;
     auto& m = b.modes[k];
@@ -35,10 +38,15 @@ ModalDmBasis zernike_dm_basis(const Grid& grid, const std::vector<double>& apert
       scale = 1.0 / std::sqrt(s / cnt);
     }
     for (double& v : m) v *= scale;
-    for (double& v : b.polynomials.back()) v *= scale;
+    if (polynomial_form)
+      for (double& v : b.polynomials.back()) v *= scale;
   }
   return b;
 }
+
+namespace {
+constexpr int kMaxLoopGramModes = 64;
+}  // namespace
 
 ModalDm::ModalDm(ModalDmBasis basis) : basis_(std::move(basis)) {
   const int nm = num_modes();
@@ -46,6 +54,19 @@ ModalDm::ModalDm(ModalDmBasis basis) : basis_(std::move(basis)) {
   const size_t np = basis_.modes[0].size();
   gram_.assign(size_t(nm) * nm, 0);
   mean_.assign(nm, 0);
+  if (nm > kMaxLoopGramModes) {
+    // Hundreds of modes: one matrix product (~1 s for 1000 modes instead of minutes of dot products).
+    Eigen::MatrixXd M(np, nm);
+    for (int j = 0; j < nm; ++j) M.col(j) = Eigen::Map<const Eigen::VectorXd>(basis_.modes[j].data(), Eigen::Index(np));
+    Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nm, nm);
+    G.selfadjointView<Eigen::Lower>().rankUpdate(M.transpose(), 1.0 / double(np));
+    for (int j = 0; j < nm; ++j) {
+      mean_[j] = M.col(j).sum() / double(np);
+      for (int k = 0; k <= j; ++k) gram_[j * nm + k] = gram_[k * nm + j] = G(j, k);
+    }
+    return;
+  }
+  // The thesis's few modes: plain dot products, in the order the committed results were made with.
   for (int j = 0; j < nm; ++j) {
     double s = 0;
     for (size_t p = 0; p < np; ++p) s += basis_.modes[j][p];

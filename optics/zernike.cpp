@@ -42,12 +42,45 @@ double zernike_value(int j, double x, double y, double diameter) {
   return radial * std::sqrt(2.0) * std::sin(-m * theta);
 }
 
+namespace {
+
+// R_n^|m|(ρ) by Kintner's recurrence in n (steps of 2 from n = |m|).
+double radial_by_recurrence(int n, int m, double rho) {
+  m = std::abs(m);
+  const double r2 = rho * rho;
+  double older = std::pow(rho, m);  // R_m^m
+  if (n == m) return older;
+  double old = (m + 2) * std::pow(rho, m + 2) - (m + 1) * older;  // R_{m+2}^m
+  for (int k = m + 4; k <= n; k += 2) {
+    const double K1 = 0.5 * (k + m) * (k - m) * (k - 2), K2 = 2.0 * k * (k - 1) * (k - 2),
+                 K3 = -double(m) * m * (k - 1) - double(k) * (k - 1) * (k - 2), K4 = -0.5 * k * (k + m - 2) * (k - m - 2);
+    const double next = ((K2 * r2 + K3) * old + K4 * older) / K1;
+    older = old, old = next;
+  }
+  return old;
+}
+
+}  // namespace
+
 std::vector<std::vector<double>> zernike_basis(const Grid& grid, int count, double diameter, int first) {
-  // Evaluate each mode as its exact polynomial in (x, y) / R: no per-pixel factorials or angles.
   std::vector<std::vector<double>> modes(count, std::vector<double>(grid.size(), 0.0));
   const double radius = 0.5 * diameter;
   for (int k = 0; k < count; ++k) {
-    const int n = noll_to_nm(first + k).first;
+    const auto [n, m] = noll_to_nm(first + k);
+    if (n > kZernikeMaxPolynomialOrder) {
+      const double norm = std::sqrt(n + 1.0) * (m == 0 ? 1.0 : std::sqrt(2.0));
+      for (int iy = 0; iy < grid.n; ++iy) {
+        const double y = grid.coord(iy) / radius;
+        for (int ix = 0; ix < grid.n; ++ix) {
+          const double x = grid.coord(ix) / radius;
+          if (!(x * x + y * y < 1.0)) continue;  // strict, as zernike_value
+          const double theta = std::atan2(y, x), angular = m == 0 ? 1.0 : m > 0 ? std::cos(m * theta) : std::sin(-m * theta);
+          modes[k][iy * grid.n + ix] = norm * radial_by_recurrence(n, m, std::sqrt(x * x + y * y)) * angular;
+        }
+      }
+      continue;
+    }
+    // Each low-order mode as its exact polynomial in (x, y) / R: no per-pixel factorials or angles.
     const std::vector<double> c = zernike_polynomial(first + k, n);
     for (int iy = 0; iy < grid.n; ++iy) {
       const double y = grid.coord(iy) / radius;

@@ -8,6 +8,12 @@
 
 namespace sapps {
 
+// Radial orders up to this are evaluated as exact polynomials in (x, y) (zernike_polynomial); above,
+// the monomial coefficients grow like C(n, n/2) and cancel (n = 44: ~1e12), so zernike_basis takes
+// the radial part from Kintner's three-term recurrence (stable, O(n) per pixel) and a modal DM of
+// such modes has no polynomial form.
+constexpr int kZernikeMaxPolynomialOrder = 10;
+
 // Noll index j >= 1 -> (n, m).
 std::pair<int, int> noll_to_nm(int j);
 // Radial polynomial R_n^|m|(rho).
