@@ -115,3 +115,24 @@ TEST(UsageErrors, PlotRefusesAGarbageMetricsLogNamingTheLine) {
 }
 
 }  // namespace
+
+namespace {
+
+// A .npy screen whose header names 'shape' twice (numpy would take the last) is refused with its offset.
+TEST(UsageErrors, ANpyScreenWithADuplicateHeaderKeyIsRefusedNamingTheByte) {
+  const std::string d = fresh_dir("npy_dup");
+  fs::create_directories(d);
+  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (4, 4), 'shape': (2, 8), }";
+  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+  header += '\n';
+  std::string file = std::string("\x93NUMPY\x01\x00", 8);
+  file += char(header.size() & 0xFF), file += char(header.size() >> 8);
+  file += header + std::string(16 * 8, '\0');
+  std::ofstream(d + "/dup.npy", std::ios::binary) << file;
+  const auto r = run_cli("env probe --config thesis --flat --set atmosphere.screen_file=" + d + "/dup.npy");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_TRUE(contains(r.last.value("error", ""), "shape")) << r.out;
+  EXPECT_TRUE(contains(r.last.value("error", ""), "byte")) << r.out;
+}
+
+}  // namespace
