@@ -131,7 +131,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(train, steps_per_epoch, closed(1, 1e10), "", "env steps between evaluations; a multiple of ppo.steps_per_collect"),
     KEY(train, envs, closed(1, 4096), "", "training envs"),
     KEY(train, threads, closed(1, 256), "", "env stepping threads; results do not depend on it"),
-    KEY(train, learner_threads, closed(1, 256), "", "BLAS threads of the returns and gradient steps (the env threads are idle then); results are repeatable for the same value, set it to the cores"),
+    KEY(train, learner_threads, closed(1, 256), "", "learner threads (the env threads are idle then): each minibatch in that many row shards, one per thread, gradients summed in shard order (LipsNet: BLAS threads instead); results are repeatable for the same value, 1 is the single-core arithmetic; set it to the cores"),
     KEY(train, checkpoint_every_epochs, closed(1, 1'000'000), "", "epochs between checkpoints"),
 
     // [eval]

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/thread_pool.hpp"
 #include "rl/adam_kernel.hpp"
 
 namespace sapps {
@@ -45,6 +46,49 @@ class Adam {
     for (const Group& g : groups_)
       for (const torch::Tensor& p : g.params)
         if (p.grad().defined()) p.mutable_grad().zero_();
+  }
+
+  // The same step with `parts` threads of `pool` (part h of every tensor on thread h): the update is
+  // elementwise, so only ‖g‖ changes, in its last bits (its partial sums are added in part order;
+  // the same for the same part count).
+  double step(double max_norm, ThreadPool& pool) {
+    const int parts = pool.size();
+    std::vector<double> partial(size_t(parts), 0.0);
+    auto range = [&](const torch::Tensor& p, int h) {
+      const size_t n = size_t(p.numel());
+      return std::pair<size_t, size_t>{n * size_t(h) / size_t(parts), n * size_t(h + 1) / size_t(parts)};
+    };
+    pool.parallel_for(parts, [&](int h) {
+      for (const Group& g : groups_)
+        for (const torch::Tensor& p : g.params)
+          if (p.grad().defined()) {
+            TORCH_CHECK(p.grad().is_contiguous(), "Adam: gradients must be contiguous");
+            const auto [a, b] = range(p, h);
+            partial[size_t(h)] += adam_sum_of_squares(p.grad().data_ptr<float>() + a, b - a);
+          }
+    });
+    double sum_sq = 0;
+    for (double x : partial) sum_sq += x;
+    const double norm = std::sqrt(sum_sq);
+    AdamStep a;
+    a.step = ++step_;
+    a.grad_scale = max_norm > 0 ? float(std::min(1.0, max_norm / (norm + 1e-6))) : 1.0f;
+    torch::NoGradGuard no_grad;
+    pool.parallel_for(parts, [&](int h) {
+      AdamStep ah = a;
+      size_t k = 0;
+      for (const Group& g : groups_) {
+        ah.lr = float(g.lr);
+        for (const torch::Tensor& p : g.params) {
+          const size_t i = k++;
+          if (!p.grad().defined()) continue;
+          const auto [lo, hi] = range(p, h);
+          adam_update(p.data_ptr<float>() + lo, p.grad().data_ptr<float>() + lo, m_[i].data_ptr<float>() + lo,
+                      v_[i].data_ptr<float>() + lo, hi - lo, ah);
+        }
+      }
+    });
+    return norm;
   }
 
   // Scales the gradients by min(1, max_norm / (‖g‖ + 1e-6)) when max_norm > 0 (clip_grad_norm_),

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <numeric>
+#include <tuple>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "core/thread_pool.hpp"
 #include "rl/adam.hpp"
 #include "rl/gae.hpp"
 #include "rl/networks.hpp"
@@ -66,6 +68,13 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
 }
 
 void set_torch_threads() { use_blas_threads(1); }
+
+// A learner shard's loss (weighted by its share of the minibatch) and its terms (unweighted means
+// over its rows), for the logs.
+struct ShardLoss {
+  torch::Tensor loss, clip, vf, entropy, reg, k;
+  double weight = 1;
+};
 
 // Adam groups: the policy (and, without ppo.value_lr, the critic), LipsNet's K at its own learning
 // rate, and the critic at ppo.value_lr when that is set (the reference QC's separate value Adam).
@@ -271,6 +280,13 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
 
   const bool sapps = run.regulariser.kind == "sapps", caps = run.regulariser.kind == "caps";
   const bool lipsnet = run.regulariser.kind == "lipsnet_g" || run.regulariser.kind == "lipsnet_l";
+  // Learner shards (train.learner_threads): each minibatch's rows in that many contiguous parts, each
+  // part's forward and backward on its own core, with single-threaded BLAS (two BLAS threads on
+  // 128-row products gave only 1.14-1.3x). LipsNet learns in one shard with BLAS threads instead:
+  // its K is a side output of the actor's forward (ActorNet::last_k), which two threads would share.
+  const int n_shards = lipsnet ? 1 : std::max(1, run.learner_threads);
+  const std::unique_ptr<ThreadPool> learner_pool = n_shards > 1 ? std::make_unique<ThreadPool>(n_shards) : nullptr;
+  const std::vector<torch::Tensor> trainable = model->parameters();
   const int64_t collects_total = (run.total_steps + B - 1) / B;
 
   // ---- state of the run (all of it goes into a checkpoint) ----
@@ -450,7 +466,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       obs = vs.obs;
     }
     steps += B;
-    use_blas_threads(run.learner_threads);
+    use_blas_threads(n_shards > 1 ? 1 : run.learner_threads);
 
     const torch::Tensor states = to_tensor(s_buf, B, S), next_states = to_tensor(s2_buf, B, S);
     const torch::Tensor actions = to_tensor(a_buf, B, A);
@@ -467,7 +483,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
                                                         sizeof(float) * size_t(S)) == 0;
         if (!follows) own.push_back(idx);
       }
-      {
+      if (n_shards == 1) {
         c10::InferenceMode guard;
         for (int c0 = 0; c0 < B; c0 += 256) {  // chunks of 256, as the reference
           const int n = std::min(256, B - c0);
@@ -477,9 +493,23 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         const torch::Tensor rows = torch::from_blob(own.data(), {int64_t(own.size())}, torch::kInt64);
         const torch::Tensor b = model->value(next_states.index_select(0, rows)).contiguous();
         for (size_t k = 0; k < own.size(); ++k) v2[size_t(own[k])] = b.data_ptr<float>()[k];
-        for (int idx = 0; idx + N < B; ++idx)
-          if (!std::binary_search(own.begin(), own.end(), int64_t(idx))) v2[size_t(idx)] = v[size_t(idx + N)];
+      } else {
+        // Each shard's thread the critic on its part of the rows and of the own next states.
+        learner_pool->parallel_for(n_shards, [&](int h) {
+          at::set_num_threads(1);
+          c10::InferenceMode guard;
+          const int64_t r0 = int64_t(B) * h / n_shards, r1 = int64_t(B) * (h + 1) / n_shards;
+          const torch::Tensor a = model->value(states.narrow(0, r0, r1 - r0)).contiguous();
+          std::copy(a.data_ptr<float>(), a.data_ptr<float>() + (r1 - r0), v.begin() + r0);
+          const int64_t n_own = int64_t(own.size()), o0 = n_own * h / n_shards, o1 = n_own * (h + 1) / n_shards;
+          if (o1 == o0) return;
+          const torch::Tensor rows = torch::from_blob(own.data() + o0, {o1 - o0}, torch::kInt64);
+          const torch::Tensor b = model->value(next_states.index_select(0, rows)).contiguous();
+          for (int64_t k = 0; k < o1 - o0; ++k) v2[size_t(own[size_t(o0 + k)])] = b.data_ptr<float>()[k];
+        });
       }
+      for (int idx = 0; idx + N < B; ++idx)
+        if (!std::binary_search(own.begin(), own.end(), int64_t(idx))) v2[size_t(idx)] = v[size_t(idx + N)];
       v_old = torch::from_blob(v.data(), {B}, torch::kFloat32).clone();
       const double scale = P.rew_norm ? std::sqrt(ret_rms.var + 1e-8) : 1.0;
       // Per env: its T transitions, gathered from the time-major buffers.
@@ -522,59 +552,127 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         const int len = (start + 2 * P.batch_size > B) ? B - start : P.batch_size;
         const torch::Tensor idx = torch::from_blob(perm.data() + start, {len}, torch::kInt64).clone();
         start += len;
-        const torch::Tensor s = states.index_select(0, idx);
-        // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
-        torch::Tensor s2, s_bar;
-        if (sapps || caps) s2 = next_states.index_select(0, idx);
-        if (caps) s_bar = caps_perturbed_states(s, run.caps, run.stack, run.frame_obs_dim, rng);
-        const torch::Tensor mu_all = model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar}) : s);
-        const torch::Tensor mu = mu_all.narrow(0, 0, len);
-        torch::Tensor k_now;
-        if (lipsnet) k_now = model->actor->last_k;
-        const torch::Tensor ratio = torch::exp(log_prob(actions.index_select(0, idx), mu, model->log_std) -
-                                               logp_old.index_select(0, idx));
-        torch::Tensor adv = adv_t.index_select(0, idx);
-        if (P.norm_adv) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
-        const torch::Tensor clip_loss =
-            -torch::min(ratio * adv, torch::clamp(ratio, 1 - P.clip, 1 + P.clip) * adv).mean();
-        const torch::Tensor value = model->value(s);
-        const torch::Tensor ret = returns_t.index_select(0, idx);
-        torch::Tensor vf_loss;
-        if (P.value_clip) {
-          const torch::Tensor vo = v_old.index_select(0, idx);
-          const torch::Tensor v_clipped = vo + torch::clamp(value - vo, -P.clip, P.clip);
-          vf_loss = torch::max((ret - value).pow(2), (ret - v_clipped).pow(2)).mean();
-        } else {
-          vf_loss = (ret - value).pow(2).mean();
-        }
-        const torch::Tensor entropy = (0.5 + 0.5 * kLog2Pi + model->log_std).sum();  // the same for every state
-        torch::Tensor loss = clip_loss + P.vf_coef * vf_loss - P.ent_coef * entropy;
-
-        torch::Tensor reg = torch::zeros({}, torch::kFloat32);
-        if (sapps || caps) {
-          const torch::Tensor mu_next = mu_all.narrow(0, len, len);
-          if (sapps) {
-            const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
-            const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
-            const auto [e1, e2] = sapps_epsilons(run.sapps, len, rng);
-            reg = sapps_term(mu, mu_next, d, e1, e2, run.sapps.lambda, run.sapps.c_hm);
+        // Everything random or normalised over the whole minibatch is drawn here, once, in the
+        // same order for any shard count: the advantages' normalisation, SAPPS's ε, CAPS's s̄.
+        torch::Tensor adv_all = adv_t.index_select(0, idx);
+        if (P.norm_adv) adv_all = (adv_all - adv_all.mean()) / (adv_all.std() + 1e-8);
+        torch::Tensor e1_all, e2_all, s_bar_all;
+        if (sapps) std::tie(e1_all, e2_all) = sapps_epsilons(run.sapps, len, rng);
+        if (caps) s_bar_all = caps_perturbed_states(states.index_select(0, idx), run.caps, run.stack, run.frame_obs_dim, rng);
+        // One shard's share of the loss: its rows' terms, weighted by its share of the minibatch, so
+        // that the shards' losses sum to the minibatch's (each term is a mean over rows).
+        auto shard_loss = [&](int64_t from, int64_t n) {
+          ShardLoss out;
+          const double w = double(n) / double(len);
+          const torch::Tensor rows = idx.narrow(0, from, n);
+          const torch::Tensor s = states.index_select(0, rows);
+          // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
+          torch::Tensor s2;
+          if (sapps || caps) s2 = next_states.index_select(0, rows);
+          const torch::Tensor mu_all =
+              model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s);
+          const torch::Tensor mu = mu_all.narrow(0, 0, n);
+          if (lipsnet) out.k = model->actor->last_k;
+          const torch::Tensor ratio =
+              torch::exp(log_prob(actions.index_select(0, rows), mu, model->log_std) - logp_old.index_select(0, rows));
+          const torch::Tensor adv = adv_all.narrow(0, from, n);
+          out.clip = -torch::min(ratio * adv, torch::clamp(ratio, 1 - P.clip, 1 + P.clip) * adv).mean();
+          const torch::Tensor value = model->value(s);
+          const torch::Tensor ret = returns_t.index_select(0, rows);
+          if (P.value_clip) {
+            const torch::Tensor vo = v_old.index_select(0, rows);
+            const torch::Tensor v_clipped = vo + torch::clamp(value - vo, -P.clip, P.clip);
+            out.vf = torch::max((ret - value).pow(2), (ret - v_clipped).pow(2)).mean();
           } else {
-            reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * len, len), run.caps.lambda_t, run.caps.lambda_s);
+            out.vf = (ret - value).pow(2).mean();
           }
-          loss = loss + reg;
+          out.entropy = (0.5 + 0.5 * kLog2Pi + model->log_std).sum();  // the same for every state
+          out.loss = out.clip + P.vf_coef * out.vf - P.ent_coef * out.entropy;
+          out.reg = torch::zeros({}, torch::kFloat32);
+          if (sapps || caps) {
+            const torch::Tensor mu_next = mu_all.narrow(0, n, n);
+            if (sapps) {
+              const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
+              const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
+              out.reg = sapps_term(mu, mu_next, d, e1_all.narrow(0, from, n), e2_all.narrow(0, from, n), run.sapps.lambda,
+                                   run.sapps.c_hm);
+            } else {
+              out.reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * n, n), run.caps.lambda_t, run.caps.lambda_s);
+            }
+            out.loss = out.loss + out.reg;
+          }
+          if (lipsnet && run.lipsnet.apply_k_regulariser) {
+            out.reg = lipsnet_k_term(out.k, run.lipsnet.lambda);
+            out.loss = out.loss + out.reg;
+          }
+          if (n != len) out.loss = out.loss * w;  // one shard: the loss exactly as written above
+          out.weight = w;
+          return out;
+        };
+        ShardLoss total;
+        if (n_shards == 1) {
+          optimiser->zero_grad();
+          total = shard_loss(0, len);
+          total.loss.backward();
+        } else {
+          // Data-parallel halves: each thread its rows' forward and backward into its own gradients
+          // (torch::autograd::grad, no shared .grad), then the sum in shard order: the same
+          // arithmetic for the same shard count, whatever the threads' timing.
+          std::vector<ShardLoss> parts(static_cast<size_t>(n_shards));
+          std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(n_shards));
+          learner_pool->parallel_for(n_shards, [&](int h) {
+            // OpenMP's thread count is per thread: a new thread would start torch's ops on a team of
+            // all cores, whose spinning workers take the other shard's core.
+            at::set_num_threads(1);
+            const int64_t from = len * h / n_shards, to = len * (h + 1) / n_shards;
+            parts[size_t(h)] = shard_loss(from, to - from);
+            grads[size_t(h)] = torch::autograd::grad({parts[size_t(h)].loss}, trainable, {}, false, false, true);
+            for (auto& g : grads[size_t(h)])
+              if (g.defined() && !g.is_contiguous()) g = g.contiguous();  // summed and stepped as flat arrays
+          });
+          // Shard 0's gradients += the others', in place, each thread a part of every tensor.
+          learner_pool->parallel_for(n_shards, [&](int h) {
+            for (size_t i = 0; i < trainable.size(); ++i) {
+              torch::Tensor& g0 = grads[0][i];
+              if (!g0.defined()) continue;
+              const size_t n = size_t(g0.numel()), lo = n * size_t(h) / size_t(n_shards),
+                           hi = n * size_t(h + 1) / size_t(n_shards);
+              float* out = g0.data_ptr<float>();
+              for (int q = 1; q < n_shards; ++q) {
+                const float* in = grads[size_t(q)][i].data_ptr<float>();
+                for (size_t e = lo; e < hi; ++e) out[e] += in[e];
+              }
+            }
+          });
+          for (size_t i = 0; i < trainable.size(); ++i) {
+            for (int q = 1; q < n_shards; ++q)
+              if (grads[0][i].defined() != grads[size_t(q)][i].defined())
+                throw std::logic_error("ppo: a parameter has a gradient in one learner shard only");
+            trainable[i].mutable_grad() = grads[0][i];  // undefined where no shard used it: Adam skips it
+          }
+          total = parts[0];
+          for (int h = 0; h < n_shards; ++h) {
+            const ShardLoss& q = parts[size_t(h)];
+            loss_sums[0] += q.weight * q.clip.item<double>();  // the minibatch's means, from its shards'
+            loss_sums[1] += q.weight * q.vf.item<double>();
+            loss_sums[3] += q.weight * q.reg.item<double>();
+            if (lipsnet) loss_sums[4] += q.weight * q.k.mean().item<double>();
+          }
+          loss_sums[2] += total.entropy.item<double>();
         }
-        if (lipsnet && run.lipsnet.apply_k_regulariser) {
-          reg = lipsnet_k_term(k_now, run.lipsnet.lambda);
-          loss = loss + reg;
+        // Clip the global gradient norm, then Adam (with the shards' threads when there are several).
+        if (n_shards == 1) {
+          optimiser->step(P.max_grad_norm);
+        } else {
+          optimiser->step(P.max_grad_norm, *learner_pool);
         }
-        optimiser->zero_grad();
-        loss.backward();
-        optimiser->step(P.max_grad_norm);  // clip the global gradient norm, then Adam
-        loss_sums[0] += clip_loss.item<double>();
-        loss_sums[1] += vf_loss.item<double>();
-        loss_sums[2] += entropy.item<double>();
-        loss_sums[3] += reg.item<double>();
-        if (lipsnet) loss_sums[4] += k_now.mean().item<double>();
+        if (n_shards == 1) {
+          loss_sums[0] += total.clip.item<double>();
+          loss_sums[1] += total.vf.item<double>();
+          loss_sums[2] += total.entropy.item<double>();
+          loss_sums[3] += total.reg.item<double>();
+          if (lipsnet) loss_sums[4] += total.k.mean().item<double>();
+        }
         ++loss_count;
       }
     }

@@ -91,21 +91,32 @@ TEST(Ppo, SameSeedSameRecords) {
   EXPECT_NE(records_of(other), a);
 }
 
-// Two BLAS threads in the gradient steps (train.learner_threads): OpenBLAS's static split of the
-// products keeps a run repeatable. (Its results differ from one thread's in the last bits.)
-TEST(Ppo, TwoLearnerThreadsSameRecords) {
-  PpoRun r = small_run(7);
-  r.network.hidden = 256;  // products large enough for OpenBLAS to use both threads
-  r.ppo.batch_size = 100;
-  r.ppo.repeat_per_collect = 2;
-  r.total_steps = 3000;
-  r.steps_per_epoch = 1000;
-  r.regulariser.kind = "sapps";
-  r.sapps.distance = "full";
-  r.learner_threads = 2;
-  const auto a = records_of(r), b = records_of(r);
-  ASSERT_EQ(a.size(), 4u);
-  EXPECT_EQ(a, b);
+// Two learner shards (train.learner_threads = 2): each minibatch's halves on two threads, their
+// gradients summed in shard order. Repeatable; the same arithmetic as one shard up to rounding (a
+// wrong shard weight or a lost half would move the records far more); one shard is unchanged.
+TEST(Ppo, TwoLearnerShardsSameRecordsAndTheSameMathAsOne) {
+  for (const char* kind : {"sapps", "caps", "none"}) {
+    SCOPED_TRACE(kind);
+    PpoRun r = small_run(7);
+    r.network.hidden = 64;
+    r.ppo.batch_size = 101;  // odd: shards of 50 and 51 rows, 101 and 97 + 2 left over
+    r.ppo.repeat_per_collect = 2;
+    r.total_steps = 3000;
+    r.steps_per_epoch = 1000;
+    r.regulariser.kind = kind;
+    r.sapps.distance = "full";
+    const auto one = records_of(r);
+    r.learner_threads = 2;
+    const auto a = records_of(r), b = records_of(r);
+    ASSERT_EQ(a.size(), 4u);
+    EXPECT_EQ(a, b);
+    EXPECT_NE(a, one);  // the sums are rounded in another order
+    for (size_t e = 1; e < a.size(); ++e)
+      for (const char* k : {"loss_clip", "loss_vf", "loss_reg", "test_return"}) {
+        const double x = a[e][k].get<double>(), y = one[e][k].get<double>();
+        EXPECT_NEAR(x, y, 1e-3 * (std::abs(y) + 1e-3)) << k << " epoch " << e;
+      }
+  }
 }
 
 TEST(Ppo, ResumedRunEndsExactlyAsAnUninterruptedOne) {
