@@ -74,7 +74,7 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
     EXPECT_EQ(c.env.preset, "thesis");
     EXPECT_EQ(c.train.envs, 50);
     EXPECT_EQ(c.eval.episodes, 50);
-    EXPECT_EQ(c.train.total_steps, 3'840'000);
+    EXPECT_EQ(c.train.total_steps, 2'880'000);  // Table 6.2: 900 epochs × 3200 steps
   }
 }
 
@@ -207,7 +207,7 @@ TEST(TrainPresets, V50SappsHasTheSpecValues) {
   EXPECT_EQ(c.lipsnet.eps, 1e-4);
   EXPECT_EQ(c.lipsnet.lr_k, 1e-7);
   EXPECT_EQ(c.lipsnet.k_hidden, 192);
-  EXPECT_EQ(c.train.total_steps, 3'840'000);
+  EXPECT_EQ(c.train.total_steps, 2'880'000);  // Table 6.2: 900 epochs × 3200 steps
   EXPECT_EQ(c.train.steps_per_epoch, 3200);
   EXPECT_EQ(c.train.envs, 50);
   EXPECT_EQ(c.eval.episodes, 50);
