@@ -172,11 +172,13 @@ std::vector<ZipEntry> verify_zip(std::string_view bytes, const std::string& what
     }
     if (actual_size != size)
       r.fail(e.offset, entry + ": " + std::to_string(actual_size) + " bytes of data where the directory records " + std::to_string(size));
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // the fuzzer's mutations must get past it
     if (actual != crc) {
       std::ostringstream m;
       m << entry << ": CRC-32 mismatch (recorded " << std::hex << crc << ", data " << actual << "): the file is corrupted";
       r.fail(e.offset, m.str());
     }
+#endif
     out.push_back(std::move(e));
     p += 46 + name_len + extra_len + comment_len;
   }

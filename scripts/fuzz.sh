@@ -20,6 +20,7 @@ targets=(
   "ao_config    | $config                                                                       | 65536"
   "train_config | $config                                                                       | 65536"
   "plant_reply  | envs/plant_env.cpp envs/plant_link.cpp envs/env.cpp                            | 16384"
+  "checkpoint   | core/zip_verify.cpp core/atomic_file.cpp                                      | 65536"
 )
 field() { echo "$1" | cut -d'|' -f"$2" | xargs; }
 
@@ -44,7 +45,7 @@ mkdir -p "$work/corpus" "$work/crashes"
 # the library build sapps runs returns a parse error there.
 flags=(-std=c++20 -g -mavx2 -mfma -I"$root" $(pkg-config --cflags tomlplusplus)
        -DSAPPS_CONFIG_DIR="\"$root/configs\"" -DSAPPS_MUJOCO_MODEL_DIR="\"$root/models/mujoco\"")
-libs=(-Wl,--as-needed $(pkg-config --libs tomlplusplus))
+libs=(-Wl,--as-needed $(pkg-config --libs tomlplusplus) -lz)
 "$cxx" "${flags[@]}" -O0 "$root/fuzz/seeds_$name.cpp" "${srcs[@]}" "${libs[@]}" -o "$work/seeds_$name"
 "$work/seeds_$name" "$work/corpus"
 # With FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION checksums are computed but a mismatch is ignored, so
