@@ -2,10 +2,14 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 # The ASan + UBSan build of scripts/test.sh --sanitize (its own build folder, flags from the script):
 # only what does not load LibTorch, which is not built with ASan: not tests/rl/, and not the *cli.cpp
-# files, which run the sapps binary. `ninja sanitize_tests` builds them.
+# files, which test the sapps binary. `ninja sanitize_tests` builds them. A test elsewhere that runs
+# the binary gets a normal build's (SAPPS_SANITIZE_BINARY).
 option(SAPPS_SANITIZE "Build only the test suites that a sanitizer build can run" OFF)
+set(SAPPS_SANITIZE_BINARY "${CMAKE_SOURCE_DIR}/build/sapps" CACHE FILEPATH "The sapps a sanitizer build's tests run")
+set(sapps_binary $<TARGET_FILE:sapps>)
 if(SAPPS_SANITIZE)
   add_custom_target(sanitize_tests)
+  set(sapps_binary ${SAPPS_SANITIZE_BINARY})
 endif()
 # Every folder tests/<name>/ with .cpp files becomes one test binary test_<name>.
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
@@ -31,7 +35,7 @@ foreach(dir ${test_dirs})
       target_compile_definitions(test_${name} PRIVATE
         SAPPS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
         SAPPS_CONFIG_DIR="${CMAKE_SOURCE_DIR}/configs"
-        SAPPS_BINARY="$<TARGET_FILE:sapps>")
+        SAPPS_BINARY="${sapps_binary}")
       if(SAPPS_SANITIZE)
         add_dependencies(sanitize_tests test_${name})
       else()
