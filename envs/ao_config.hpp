@@ -28,6 +28,7 @@ struct AoConfig {
     std::string shift_interpolation = "spline5";  // spline5 (reference) | cubic | linear
     int static_oversampling = 16;       // low-frequency grid refinement of the initial screen
     double stencil_extra_pixel_p = 0.5; // extrusion stencil: geometric(p) offset of the extra pixel per row (0.5: reference)
+    std::string screens = "per_env";    // per_env: each env its own screen stream | shared: every env the same screen
   } atmosphere;
 
   struct Dm {

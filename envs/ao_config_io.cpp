@@ -42,6 +42,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(atmosphere, screen_file, {}, "", "initial screen from a .npy file (radians at sim.wavelength, pupil_pixels²); empty = random screen"),
     KEY(atmosphere, shift_interpolation, {}, "spline5|cubic|linear", "sub-pixel shift of the moving screen: spline5 = the reference's quintic B-spline, cubic, linear"),
     KEY(atmosphere, static_oversampling, closed(1, 64), "", "low-frequency refinement factor of the initial screen's spectrum (1 = none)"),
+    KEY(atmosphere, screens, {}, "per_env|shared", "per_env: env i draws its screens from its own random stream (the reference: independent screens); shared: every env (of one seed) draws the same screens, one turbulence profile for all"),
     KEY(atmosphere, stencil_extra_pixel_p, closed(0.001, 1), "", "extrusion stencil: the extra pixel of each row lies a geometric(p) number of pixels from the edge; 0.5 is the reference (its screens lose large-scale x structure, D_x(120 px) about 17% low); 0.05 restores the statistics"),
 
     // [dm]

@@ -14,8 +14,14 @@
 
 namespace sapps {
 
+// Env i's screens come from stream 2i; with atmosphere.screens = shared every env takes stream 0
+// (env 0's), so all envs of a seed see one turbulence profile. Noise streams stay per env (2i + 1).
+uint64_t AoEnv::screen_stream() const {
+  return system_->config().atmosphere.screens == "shared" ? 0 : 2 * uint64_t(index_);
+}
+
 AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
-    : system_(std::move(system)), index_(index), screen_rng_(seed, 2 * uint64_t(index)), noise_rng_(seed, 2 * uint64_t(index) + 1) {
+    : system_(std::move(system)), index_(index), screen_rng_(seed, screen_stream()), noise_rng_(seed, 2 * uint64_t(index) + 1) {
   const auto& c = system_->config();
   const int p = c.detector.pixels;
   obs_space_ = Box::uniform({p * p}, 0.0, system_->observation_max(), c.observation.dtype);
@@ -104,7 +110,7 @@ class AoEnvImpl final : public AoEnv {
   void reset(std::optional<uint64_t> seed, std::vector<double>& obs, Info& info) override {
     const auto& c = system_->config();
     if (seed) {
-      screen_rng_ = Rng(*seed, 2 * uint64_t(index_));
+      screen_rng_ = Rng(*seed, screen_stream());
       noise_rng_ = Rng(*seed, 2 * uint64_t(index_) + 1);
       time_ = 0;
       if (c.atmosphere.enabled) draw_screen();

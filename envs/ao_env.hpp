@@ -49,6 +49,7 @@ class AoEnv : public Env {
   void finish_transition(Transition& out, bool count_step);
   void quantise(const std::vector<double>& obs, std::vector<double>& out) const;
   std::vector<double> clip_action(const std::vector<double>& action) const;
+  uint64_t screen_stream() const;  // the screen's random stream of this env (atmosphere.screens)
 
   std::shared_ptr<const AoSystem> system_;
   int index_;

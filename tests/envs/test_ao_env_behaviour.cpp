@@ -285,5 +285,26 @@ TEST(AoEnvRewards, ThresholdReplacesLowRewards) {
   EXPECT_EQ(bad.reward, -1.0);
 }
 
+// atmosphere.screens = shared: every env of a seed sees the same screen (one turbulence profile for
+// all, the thesis's quasi-static text read literally); per_env (the default): each its own.
+TEST(AoEnv, SharedScreensAreOneProfileForEveryEnv) {
+  for (const char* screens : {"shared", "per_env"}) {
+    SCOPED_TRACE(screens);
+    auto system = make_system({"atmosphere.mode=quasi_static", std::string("atmosphere.screens=") + screens,
+                               "episode.flat_mirror_at_reset=true"});
+    auto a = AoEnv::create(system, 0, 11), b = AoEnv::create(system, 7, 11), c = AoEnv::create(system, 7, 12);
+    std::vector<double> oa, ob, oc;
+    Info info;
+    a->reset(11, oa, info), b->reset(11, ob, info), c->reset(12, oc, info);
+    if (std::string(screens) == "shared") {
+      EXPECT_EQ(oa, ob);
+    } else {
+      EXPECT_NE(oa, ob);
+    }
+    EXPECT_NE(ob, oc);  // another seed, another screen
+  }
+}
+
 }  // namespace
 }  // namespace sapps
+

@@ -246,21 +246,42 @@ TEST(TrainPresets, V5AndV500HaveTheirOwnValues) {
   EXPECT_EQ(v500.lipsnet.k_hidden, 192);
 }
 
-// Quasi-static: the 50 m/s hyperparameters with a frozen screen at D/r0 = 2 (r0 = 0.25) or 5 (r0 = 0.10).
-TEST(TrainPresets, QuasiStaticIsTheV50RunOnAFrozenScreen) {
+// Quasi-static, key by key against the thesis's Table 6.4 (over Table 6.2's common values), at
+// D/r0 = 2 (r0 = 0.25 m) and 5 (r0 = 0.10 m): one frozen screen per env, the test episodes on the
+// training envs' screens (the reference's test_envs = train_envs); everything else is the 50 m/s run's.
+TEST(TrainPresets, QuasiStaticIsTable64) {
   struct Case {
     const char* folder;
-    double r0, d_over_r0;
+    double r0, d_over_r0, sapps_lambda, c_hm;
   };
-  for (const Case& k : {Case{"quasi_static_dr0_2", 0.25, 2.0}, Case{"quasi_static_dr0_5", 0.10, 5.0}}) {
+  for (const Case& k : {Case{"quasi_static_dr0_5", 0.10, 5.0, 0.5, 1.0}, Case{"quasi_static_dr0_2", 0.25, 2.0, 1.0, 3.0}}) {
+    SCOPED_TRACE(k.folder);
     const std::string folder = k.folder;
     TrainConfig qs = load("ao/" + folder + "/sapps");
-    EXPECT_EQ(qs.ao.atmosphere.mode, "quasi_static") << folder;
-    EXPECT_EQ(qs.ao.atmosphere.r0, k.r0) << folder;
-    EXPECT_DOUBLE_EQ(qs.ao.sim.telescope_diameter / qs.ao.atmosphere.r0, k.d_over_r0) << folder;
+    EXPECT_EQ(qs.ao.atmosphere.mode, "quasi_static");
+    EXPECT_EQ(qs.ao.atmosphere.screens, "per_env");
+    EXPECT_EQ(qs.ao.atmosphere.r0, k.r0);
+    EXPECT_DOUBLE_EQ(qs.ao.sim.telescope_diameter / qs.ao.atmosphere.r0, k.d_over_r0);
+    EXPECT_EQ(qs.ppo.lr, 5e-5);                       // lr
+    EXPECT_EQ(qs.ppo.clip, 0.15);                     // clipping ε
+    EXPECT_EQ(qs.ppo.batch_size, 256);                // batch size
+    EXPECT_EQ(qs.network.hidden, 320);                // hidden layer size
+    EXPECT_EQ(qs.env.stack, 5);                       // frame stacking No.
+    EXPECT_TRUE(qs.ao.episode.flat_mirror_at_reset);  // flat scenario in episode config: yes
+    EXPECT_EQ(qs.caps.lambda_t, 0.5);
+    EXPECT_EQ(qs.caps.lambda_s, 0.05);
+    EXPECT_EQ(qs.sapps.lambda, k.sapps_lambda);
+    EXPECT_EQ(qs.sapps.c_hm, k.c_hm);
+    EXPECT_EQ(qs.eval.seed_offset, 0u);               // tested on the training envs' own screens
+    EXPECT_EQ(qs.train.total_steps, 2'880'000);       // Table 6.2
+    // The rest is the 50 m/s case's (Table 6.2's common values, the reference env).
     qs.ao.atmosphere.mode = "dynamic";
     qs.ao.atmosphere.r0 = 0.10;
-    EXPECT_EQ(train_config_to_toml(qs), train_config_to_toml(load("ao/v50/sapps"))) << folder;
+    qs.ppo.lr = 1e-6, qs.ppo.clip = 0.05, qs.ppo.batch_size = 128, qs.env.stack = 7;
+    qs.ao.episode.flat_mirror_at_reset = false;
+    qs.sapps.lambda = 0.075, qs.sapps.c_hm = 3.0;
+    qs.eval.seed_offset = 1000000007;
+    EXPECT_EQ(train_config_to_toml(qs), train_config_to_toml(load("ao/v50/sapps")));
   }
 }
 
