@@ -9,6 +9,7 @@
 #include "core/rng.hpp"
 #include "deploy/policy.hpp"
 #include "exp/export_checkpoint.hpp"
+#include "exp/policy_file_eval.hpp"
 #include "exp/policy_loop.hpp"
 #include "exp/train_config_io.hpp"
 
@@ -57,20 +58,45 @@ nlohmann::json bench_policy(const std::string& file, int calls, int warmup, bool
           {"max_us", worst},
           {"step_p50_us", q(step_us, 0.5)},
           {"step_p99_us", q(step_us, 0.99)},
-          {"state_dim", policy.state_dim()}};
+          {"state_dim", policy.state_dim()},
+          {"weight_bytes", policy.weight_bytes()}};
 }
 
 }  // namespace
 
 void add_deploy_commands(CLI::App& app) {
   struct ExportOptions {
-    std::string checkpoint, out;
+    std::string checkpoint, out, weights = "f32";
   };
   auto e = std::make_shared<ExportOptions>();
   auto* ex = app.add_subcommand("export", "write a checkpoint's actor as a .sapps policy (docs/policy-format.md)");
   ex->add_option("--checkpoint", e->checkpoint, "checkpoint.pt of a PPO run")->required();
   ex->add_option("--out", e->out, "the policy file to write")->required();
-  ex->callback([e] { print_json(export_checkpoint(e->checkpoint, e->out, config_dir())); });
+  ex->add_option("--weights", e->weights, "f32, or f16: weight matrices as float16 (half the bytes, float32 sums)")
+      ->capture_default_str();
+  ex->callback([e] { print_json(export_checkpoint(e->checkpoint, e->out, config_dir(), e->weights)); });
+
+  struct EvalPolicyOptions {
+    std::string policy, reference, config;
+    std::vector<std::string> sets;
+    int episodes = 0;
+    long long seed = 0;
+  };
+  auto ep = std::make_shared<EvalPolicyOptions>();
+  auto* evp = app.add_subcommand("eval-policy",
+                                 "test episodes of a .sapps policy on a config's test screens (those of sapps eval), "
+                                 "beside the flat mirror; with --reference, the action error and coupling against another policy");
+  evp->add_option("--policy", ep->policy, "the .sapps file")->required();
+  evp->add_option("--config", ep->config, "training config whose test envs it flies (e.g. ao/v50/sapps)")->required();
+  evp->add_option("--set", ep->sets, "override a key: section.name=value (repeatable)");
+  evp->add_option("--reference", ep->reference, "a second .sapps file to compare with (e.g. the f32 export)");
+  evp->add_option("--episodes", ep->episodes, "test episodes (0: the config's eval.episodes)")->capture_default_str();
+  evp->add_option("--seed", ep->seed, "the run's seed (test envs: seed + eval.seed_offset)")->capture_default_str();
+  evp->callback([ep] {
+    if (ep->seed < 0) throw ConfigError("--seed", "must be >= 0");
+    print_json(evaluate_policy_file(ep->policy, ep->reference, load_train_config(ep->config, ep->sets, config_dir()),
+                                    uint64_t(ep->seed), ep->episodes));
+  });
 
   struct BenchOptions {
     std::string file;

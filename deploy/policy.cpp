@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/float16.hpp"
+
 namespace sapps {
 
 namespace {
@@ -13,42 +15,77 @@ namespace {
 constexpr int kPanel = 64;  // outputs per panel: eight ymm accumulators
 
 // y[0 .. 8V) = b + W·x for one panel of 8V outputs (w: in rows of 8V weights). The accumulators are
-// named, not an array: GCC 12 spills an array of __m256 to the stack on every iteration.
+// named, not an array: GCC 12 spills an array of __m256 to the stack on every iteration. Load turns
+// eight stored weights into eight floats: a plain load (float32) or F16C's conversion (float16).
+#define SAPPS_PANEL_BODY(LOAD)                                                                                   \
+  const __m256 zero = _mm256_setzero_ps();                                                                       \
+  __m256 a0 = _mm256_loadu_ps(b), a1 = zero, a2 = zero, a3 = zero, a4 = zero, a5 = zero, a6 = zero, a7 = zero;   \
+  if constexpr (V > 1) a1 = _mm256_loadu_ps(b + 8);                                                              \
+  if constexpr (V > 2) a2 = _mm256_loadu_ps(b + 16);                                                             \
+  if constexpr (V > 3) a3 = _mm256_loadu_ps(b + 24);                                                             \
+  if constexpr (V > 4) a4 = _mm256_loadu_ps(b + 32);                                                             \
+  if constexpr (V > 5) a5 = _mm256_loadu_ps(b + 40);                                                             \
+  if constexpr (V > 6) a6 = _mm256_loadu_ps(b + 48);                                                             \
+  if constexpr (V > 7) a7 = _mm256_loadu_ps(b + 56);                                                             \
+  for (int i = 0; i < in; ++i, w += 8 * V) {                                                                     \
+    const __m256 xi = _mm256_broadcast_ss(x + i);                                                                \
+    a0 = _mm256_fmadd_ps(xi, LOAD(w), a0);                                                                       \
+    if constexpr (V > 1) a1 = _mm256_fmadd_ps(xi, LOAD(w + 8), a1);                                              \
+    if constexpr (V > 2) a2 = _mm256_fmadd_ps(xi, LOAD(w + 16), a2);                                             \
+    if constexpr (V > 3) a3 = _mm256_fmadd_ps(xi, LOAD(w + 24), a3);                                             \
+    if constexpr (V > 4) a4 = _mm256_fmadd_ps(xi, LOAD(w + 32), a4);                                             \
+    if constexpr (V > 5) a5 = _mm256_fmadd_ps(xi, LOAD(w + 40), a5);                                             \
+    if constexpr (V > 6) a6 = _mm256_fmadd_ps(xi, LOAD(w + 48), a6);                                             \
+    if constexpr (V > 7) a7 = _mm256_fmadd_ps(xi, LOAD(w + 56), a7);                                             \
+  }                                                                                                              \
+  _mm256_storeu_ps(y, a0);                                                                                       \
+  if constexpr (V > 1) _mm256_storeu_ps(y + 8, a1);                                                              \
+  if constexpr (V > 2) _mm256_storeu_ps(y + 16, a2);                                                             \
+  if constexpr (V > 3) _mm256_storeu_ps(y + 24, a3);                                                             \
+  if constexpr (V > 4) _mm256_storeu_ps(y + 32, a4);                                                             \
+  if constexpr (V > 5) _mm256_storeu_ps(y + 40, a5);                                                             \
+  if constexpr (V > 6) _mm256_storeu_ps(y + 48, a6);                                                             \
+  if constexpr (V > 7) _mm256_storeu_ps(y + 56, a7);
+
+#define SAPPS_LOAD_F32(p) _mm256_load_ps(p)
+#define SAPPS_LOAD_F16(p) _mm256_cvtph_ps(_mm_load_si128(reinterpret_cast<const __m128i*>(p)))
+
 template <int V>
 void panel_matvec(const float* w, const float* x, int in, const float* b, float* y) {
-  const __m256 zero = _mm256_setzero_ps();
-  __m256 a0 = _mm256_loadu_ps(b), a1 = zero, a2 = zero, a3 = zero, a4 = zero, a5 = zero, a6 = zero, a7 = zero;
-  if constexpr (V > 1) a1 = _mm256_loadu_ps(b + 8);
-  if constexpr (V > 2) a2 = _mm256_loadu_ps(b + 16);
-  if constexpr (V > 3) a3 = _mm256_loadu_ps(b + 24);
-  if constexpr (V > 4) a4 = _mm256_loadu_ps(b + 32);
-  if constexpr (V > 5) a5 = _mm256_loadu_ps(b + 40);
-  if constexpr (V > 6) a6 = _mm256_loadu_ps(b + 48);
-  if constexpr (V > 7) a7 = _mm256_loadu_ps(b + 56);
-  for (int i = 0; i < in; ++i, w += 8 * V) {
-    const __m256 xi = _mm256_broadcast_ss(x + i);
-    a0 = _mm256_fmadd_ps(xi, _mm256_load_ps(w), a0);
-    if constexpr (V > 1) a1 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 8), a1);
-    if constexpr (V > 2) a2 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 16), a2);
-    if constexpr (V > 3) a3 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 24), a3);
-    if constexpr (V > 4) a4 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 32), a4);
-    if constexpr (V > 5) a5 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 40), a5);
-    if constexpr (V > 6) a6 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 48), a6);
-    if constexpr (V > 7) a7 = _mm256_fmadd_ps(xi, _mm256_load_ps(w + 56), a7);
-  }
-  _mm256_storeu_ps(y, a0);
-  if constexpr (V > 1) _mm256_storeu_ps(y + 8, a1);
-  if constexpr (V > 2) _mm256_storeu_ps(y + 16, a2);
-  if constexpr (V > 3) _mm256_storeu_ps(y + 24, a3);
-  if constexpr (V > 4) _mm256_storeu_ps(y + 32, a4);
-  if constexpr (V > 5) _mm256_storeu_ps(y + 40, a5);
-  if constexpr (V > 6) _mm256_storeu_ps(y + 48, a6);
-  if constexpr (V > 7) _mm256_storeu_ps(y + 56, a7);
+  SAPPS_PANEL_BODY(SAPPS_LOAD_F32)
 }
+
+// float16 weights: the same sums of the same float32 values (a binary16 converts exactly), so the
+// results equal the float32 kernel's on the rounded weights bit for bit. F16C only here: the loader
+// checks the CPU before it packs a layer this way.
+template <int V>
+__attribute__((target("avx2,fma,f16c"))) void panel_matvec_f16(const uint16_t* w, const float* x, int in, const float* b,
+                                                               float* y) {
+  SAPPS_PANEL_BODY(SAPPS_LOAD_F16)
+}
+
+#undef SAPPS_LOAD_F16
+#undef SAPPS_LOAD_F32
+#undef SAPPS_PANEL_BODY
 
 using PanelKernel = void (*)(const float*, const float*, int, const float*, float*);
 constexpr PanelKernel kKernels[9] = {nullptr,           panel_matvec<1>, panel_matvec<2>, panel_matvec<3>, panel_matvec<4>,
                                      panel_matvec<5>, panel_matvec<6>, panel_matvec<7>, panel_matvec<8>};
+using PanelKernelF16 = void (*)(const uint16_t*, const float*, int, const float*, float*);
+constexpr PanelKernelF16 kKernelsF16[9] = {nullptr,
+                                           panel_matvec_f16<1>,
+                                           panel_matvec_f16<2>,
+                                           panel_matvec_f16<3>,
+                                           panel_matvec_f16<4>,
+                                           panel_matvec_f16<5>,
+                                           panel_matvec_f16<6>,
+                                           panel_matvec_f16<7>,
+                                           panel_matvec_f16<8>};
+
+bool cpu_has_f16c() {
+  static const bool has = __builtin_cpu_supports("f16c");
+  return has;
+}
 
 AlignedVector<float> aligned(const std::vector<float>& v) { return AlignedVector<float>(v.begin(), v.end()); }
 
@@ -62,19 +99,38 @@ Policy::Layer Policy::pack(const DenseLayer& l) {
   p.activation = l.activation;
   p.bias.assign(size_t(p.padded), 0.0f);
   std::copy(l.bias.begin(), l.bias.end(), p.bias.begin());
-  p.panels.assign(size_t(p.padded) * size_t(p.in), 0.0f);
+  // A float16 layer keeps its binary16 weights where the CPU converts them (F16C); elsewhere it runs
+  // their float32 values, which gives the same actions.
+  const bool halves = l.weight_format == WeightFormat::f16 && cpu_has_f16c();
+  (halves ? p.halves.assign(size_t(p.padded) * size_t(p.in), 0) : p.panels.assign(size_t(p.padded) * size_t(p.in), 0.0f));
   size_t at = 0;
   for (int start = 0; start < p.padded; start += kPanel) {
     const int width = std::min(kPanel, p.padded - start);
     for (int i = 0; i < p.in; ++i)
-      for (int o = 0; o < width; ++o, ++at)
-        if (start + o < l.out) p.panels[at] = l.weight[size_t(start + o) * size_t(l.in) + size_t(i)];
+      for (int o = 0; o < width; ++o, ++at) {
+        if (start + o >= l.out) continue;
+        const float w = l.weight[size_t(start + o) * size_t(l.in) + size_t(i)];
+        if (halves) {
+          p.halves[at] = float16_bits(double(w));
+        } else {
+          p.panels[at] = w;
+        }
+      }
   }
   return p;
 }
 
 void Policy::partial(const Layer& l, int from, int to, const float* x, const float* init, float* y) {
   // Within a panel the weights of inputs [from, to) are contiguous rows of `width`.
+  if (!l.halves.empty()) {
+    const uint16_t* w = l.halves.data();
+    for (int start = 0; start < l.padded; start += kPanel) {
+      const int width = std::min(kPanel, l.padded - start);
+      kKernelsF16[width / 8](w + size_t(from) * size_t(width), x + from, to - from, init + start, y + start);
+      w += size_t(width) * size_t(l.in);
+    }
+    return;
+  }
   const float* w = l.panels.data();
   for (int start = 0; start < l.padded; start += kPanel) {
     const int width = std::min(kPanel, l.padded - start);
@@ -217,6 +273,15 @@ float Policy::combiner_jacobian_norm() {
 }
 
 void Policy::reset() { fresh_ = true, prepared_ = false; }
+
+size_t Policy::weight_bytes() const {
+  size_t bytes = 0;
+  const auto add = [&](const Layer& l) { bytes += l.panels.size() * sizeof(float) + l.halves.size() * sizeof(uint16_t); };
+  for (const auto* group : {&trunk_, &obs_head_, &act_head_, &combiner_, &k_net_, &k_out_})
+    for (const Layer& l : *group) add(l);
+  add(mean_layer_);
+  return bytes;
+}
 
 void Policy::prepare() {
   if (prepared_) return;

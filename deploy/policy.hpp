@@ -44,6 +44,8 @@ class Policy {
   const AlignedVector<float>& action_low() const { return low_; }
   const AlignedVector<float>& action_high() const { return high_; }
   int state_dim() const { return int(state_.size()); }
+  // Bytes of weight panels the runtime reads per action (float16 layers count 2 bytes a weight).
+  size_t weight_bytes() const;
   // The network's input of the last act() (the stacked, normalised state) until prepare() moves it on; for tests.
   const AlignedVector<float>& state() const { return state_; }
   // μ of the last act() before the clip.
@@ -56,6 +58,7 @@ class Policy {
     int in = 0, out = 0, padded = 0;  // padded: out rounded up to 8
     Activation activation = Activation::none;
     AlignedVector<float> panels, bias;
+    AlignedVector<uint16_t> halves;  // a float16 layer's panels (then `panels` is empty)
   };
   static Layer pack(const DenseLayer& l);
   // LipsNet: ‖∂f/∂x‖_F of the combiner f at its input, from the masks of its layers' outputs.

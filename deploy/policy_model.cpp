@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/crc32c.hpp"
+#include "core/float16.hpp"
 
 namespace sapps {
 
@@ -38,6 +39,8 @@ const char* group_name(LayerGroup g) {
   return "?";
 }
 
+bool is_float16_value(float w) { return std::isfinite(w) && round_to_float16(double(w)) == double(w); }
+
 bool all_finite(const std::vector<float>& v) {
   for (float x : v)
     if (!std::isfinite(x)) return false;
@@ -51,6 +54,15 @@ struct Writer {
   void u64(uint64_t v) { raw(&v, 8); }
   void f32(float v) { raw(&v, 4); }
   void floats(const std::vector<float>& v) { raw(v.data(), v.size() * 4); }
+  void halves(const std::vector<float>& v) {
+    for (float x : v) {
+      const uint16_t h = float16_bits(double(x));
+      raw(&h, 2);
+    }
+  }
+  void align4() {
+    while (bytes.size() % 4) bytes.push_back('\0');
+  }
   void raw(const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); }
 };
 
@@ -87,6 +99,22 @@ struct Reader {
     std::memcpy(v.data(), p + at, n * 4);
     at += n * 4;
     return v;
+  }
+  std::vector<float> halves(size_t n, const char* what) {
+    need(n * 2, what);
+    std::vector<float> v(n);
+    for (size_t i = 0; i < n; ++i) {
+      uint16_t h;
+      std::memcpy(&h, p + at + 2 * i, 2);
+      v[i] = float(float16_value(h));  // NaN and infinity come through, for validate_policy to refuse
+    }
+    at += n * 2;
+    return v;
+  }
+  void align4(const char* what) {
+    const size_t pad = (4 - at % 4) % 4;
+    need(pad, what);
+    at += pad;
   }
 };
 
@@ -175,6 +203,11 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
       bad(name, at + ": a LipsNet combiner is a ReLU network (its Jacobian is computed in closed form)");
     if (l.weight.size() != size_t(l.in) * size_t(l.out) || l.bias.size() != size_t(l.out)) bad(name, at + ": weight or bias size");
     if (!all_finite(l.weight) || !all_finite(l.bias)) bad(name, at + ": a weight or bias is NaN or infinite");
+    if (l.weight_format != WeightFormat::f32 && l.weight_format != WeightFormat::f16)
+      bad(name, at + ": unknown weight format " + std::to_string(uint32_t(l.weight_format)));
+    if (l.weight_format == WeightFormat::f16)
+      for (size_t k = 0; k < l.weight.size(); ++k)
+        if (!is_float16_value(l.weight[k])) bad(name, at + ": weight " + std::to_string(k) + " of a float16 layer is not a float16 value");
     const bool last_of_group = i + 1 == m.layers.size() || m.layers[i + 1].group != l.group;
     if (last_of_group && l.group == LayerGroup::obs_head) obs_head_out = l.out;
     if (last_of_group && l.group == LayerGroup::act_head) act_head_out = l.out;
@@ -186,9 +219,12 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
 
 std::string serialise_policy(const PolicyModel& m) {
   validate_policy(m, "serialise_policy");
+  bool any_f16 = false;
+  for (const DenseLayer& l : m.layers) any_f16 = any_f16 || l.weight_format == WeightFormat::f16;
+  const uint32_t version = any_f16 ? 3 : m.lipsnet == LipsNetKind::none ? 1 : 2;  // the lowest that holds it
   Writer w;
   w.raw(kMagic, 8);
-  w.u32(m.lipsnet == LipsNetKind::none ? 1 : 2);
+  w.u32(version);
   w.u32(kHeaderBytes);
   w.u64(0);  // file_bytes, filled in below
   w.u32(uint32_t(m.kind));
@@ -210,11 +246,17 @@ std::string serialise_policy(const PolicyModel& m) {
     w.u32(uint32_t(l.in));
     w.u32(uint32_t(l.out));
     w.u32(uint32_t(l.activation));
+    if (version >= 3) w.u32(uint32_t(l.weight_format));
   }
   w.raw(m.source.data(), m.source.size());
-  while (w.bytes.size() % 4) w.bytes.push_back('\0');
+  w.align4();
   for (const DenseLayer& l : m.layers) {
-    w.floats(l.weight);
+    if (l.weight_format == WeightFormat::f16) {
+      w.halves(l.weight);
+      w.align4();
+    } else {
+      w.floats(l.weight);
+    }
     w.floats(l.bias);
   }
   const uint64_t total = w.bytes.size() + 4;
@@ -272,15 +314,28 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
     l.in = checked_dim(r.u32("the layer table"), name, "a layer's input size");
     l.out = checked_dim(r.u32("the layer table"), name, "a layer's output size");
     l.activation = Activation(r.u32("the layer table"));
+    if (version >= 3) l.weight_format = WeightFormat(r.u32("the layer table"));
   }
   r.need(source_bytes, "the source text");
   m.source.assign(reinterpret_cast<const char*>(r.p + r.at), source_bytes);
   r.at += source_bytes;
   while (r.at % 4) ++r.at;
-  for (DenseLayer& l : m.layers) {
-    l.weight = r.floats(size_t(l.in) * size_t(l.out), "the weights");
+  bool any_f16 = false;
+  for (size_t i = 0; i < m.layers.size(); ++i) {
+    DenseLayer& l = m.layers[i];
+    const size_t n = size_t(l.in) * size_t(l.out);
+    if (l.weight_format == WeightFormat::f16) {
+      l.weight = r.halves(n, "the weights");
+      r.align4("the weights");
+      any_f16 = true;
+    } else if (l.weight_format == WeightFormat::f32) {
+      l.weight = r.floats(n, "the weights");
+    } else {
+      bad(name, "layer " + std::to_string(i) + ": unknown weight format " + std::to_string(uint32_t(l.weight_format)));
+    }
     l.bias = r.floats(size_t(l.out), "the weights");
   }
+  if (version == 3 && !any_f16) bad(name, "version 3 without a float16 layer");
   if (r.at != r.size) bad(name, std::to_string(r.size - r.at) + " unexplained bytes before the checksum");
   validate_policy(m, name);
   return m;
@@ -293,6 +348,20 @@ PolicyModel read_policy_file(const std::string& path) {
   if (!in) throw PolicyFileError(path + ": cannot open the policy file");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return parse_policy(bytes.data(), bytes.size(), path);
+}
+
+void store_weights_as_f16(PolicyModel& m) {
+  for (size_t i = 0; i < m.layers.size(); ++i) {
+    DenseLayer& l = m.layers[i];
+    for (size_t k = 0; k < l.weight.size(); ++k) {
+      const double h = round_to_float16(double(l.weight[k]));
+      if (!std::isfinite(h))
+        bad("store_weights_as_f16", "layer " + std::to_string(i) + " weight " + std::to_string(k) + " = " +
+                                        std::to_string(l.weight[k]) + " is beyond float16's range (65504)");
+      l.weight[k] = float(h);
+    }
+    l.weight_format = WeightFormat::f16;
+  }
 }
 
 void write_policy_file(const std::string& path, const PolicyModel& m) { write_file_atomically(path, serialise_policy(m)); }

@@ -12,8 +12,9 @@
 namespace sapps {
 
 // Version 1: plain actors. Version 2 adds LipsNet's Jacobian-normalised combiner (written only for
-// LipsNet actors, so a plain actor's file is still version 1). Readers take both.
-inline constexpr uint32_t kPolicyFormatVersion = 2;
+// LipsNet actors, so a plain actor's file is still version 1). Version 3 adds a weight format per
+// layer (float16 weights, written only when a layer has them). Readers take all three.
+inline constexpr uint32_t kPolicyFormatVersion = 3;
 
 // A policy file is missing, truncated, corrupt, of another version or inconsistent.
 class PolicyFileError : public FileError {
@@ -30,11 +31,16 @@ enum class LayerGroup : uint32_t { trunk = 1, obs_head = 2, act_head = 3, combin
 // global: K a constant (LipsNet-G, softplus already applied); local: K = softplus(k_out(k_net(x)))
 // (LipsNet-L), both reading the combiner's input x.
 enum class LipsNetKind : uint32_t { none = 0, global = 1, local = 2 };
+// How a layer's weight matrix is stored and run. f16: IEEE binary16 in the file and in the runtime
+// (half the bytes: the AO actor's 2 MB then fit a 1.25 MB L2), converted to float32 as it is read,
+// float32 sums. Biases stay float32.
+enum class WeightFormat : uint32_t { f32 = 0, f16 = 1 };
 
 struct DenseLayer {
   LayerGroup group = LayerGroup::trunk;
   int in = 0, out = 0;
   Activation activation = Activation::none;
+  WeightFormat weight_format = WeightFormat::f32;  // f16: every weight is a binary16 value (store_weights_as_f16)
   std::vector<float> weight;  // out × in, row-major (a torch Linear's weight)
   std::vector<float> bias;    // out
 };
@@ -57,6 +63,11 @@ struct PolicyModel {
 // Checks every rule of the format (sizes, group order and chaining, finite numbers); throws
 // PolicyFileError naming `name` and the first violation.
 void validate_policy(const PolicyModel& m, const std::string& name);
+
+// Rounds every weight matrix to binary16 (nearest, ties to even) and marks it f16; biases, offsets
+// and scales stay float32. Throws PolicyFileError naming the layer if a weight is beyond binary16's
+// range (|w| > 65504).
+void store_weights_as_f16(PolicyModel& m);
 
 std::string serialise_policy(const PolicyModel& m);
 // Parses and validates a whole file's bytes.

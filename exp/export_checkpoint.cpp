@@ -9,18 +9,22 @@
 
 namespace sapps {
 
-nlohmann::json export_checkpoint(const std::string& checkpoint, const std::string& out, const std::string& config_dir) {
+nlohmann::json export_checkpoint(const std::string& checkpoint, const std::string& out, const std::string& config_dir,
+                                 const std::string& weights) {
+  if (weights != "f32" && weights != "f16") throw ConfigError("--weights", "must be f32 or f16, not '" + weights + "'");
   const TrainConfig c = checkpoint_config(checkpoint, config_dir);
   if (c.train.algorithm != "ppo")
     throw InputError(checkpoint + ": only PPO actors can be exported so far (train.algorithm = " + c.train.algorithm + ")");
   // The spaces come from the env (for a plant: its handshake, no flight).
   const std::unique_ptr<Env> probe = TrainEnvs(c).make(0, 0);
   const Box& a = probe->action_space();
-  const PolicyModel m = export_ppo_policy(checkpoint, probe->observation_space().size(), a.size(), make_ppo_run(c, 0),
+  PolicyModel m = export_ppo_policy(checkpoint, probe->observation_space().size(), a.size(), make_ppo_run(c, 0),
                                           a.low, a.high, "sapps export of " + checkpoint);
+  if (weights == "f16") store_weights_as_f16(m);
   write_policy_file(out, m);
-  int64_t macs = 0;
-  for (const DenseLayer& l : m.layers) macs += int64_t(l.in) * l.out;
+  int64_t macs = 0, weight_bytes = 0;
+  for (const DenseLayer& l : m.layers)
+    macs += int64_t(l.in) * l.out, weight_bytes += int64_t(l.weight.size()) * (l.weight_format == WeightFormat::f16 ? 2 : 4);
   std::ifstream f(out, std::ios::binary | std::ios::ate);
   return {{"out", out},
           {"bytes", int64_t(f.tellg())},
@@ -29,7 +33,9 @@ nlohmann::json export_checkpoint(const std::string& checkpoint, const std::strin
           {"action_dim", m.action_dim},
           {"stack", m.stack},
           {"layers", m.layers.size()},
-          {"macs", macs}};
+          {"macs", macs},
+          {"weights", weights},
+          {"weight_bytes", weight_bytes}};
 }
 
 }  // namespace sapps

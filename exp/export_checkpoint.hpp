@@ -7,7 +7,10 @@
 
 namespace sapps {
 
-// Writes `out` atomically; returns {out, bytes, kind, obs_dim, action_dim, stack, layers, macs}.
-nlohmann::json export_checkpoint(const std::string& checkpoint, const std::string& out, const std::string& config_dir);
+// Writes `out` atomically; returns {out, bytes, kind, obs_dim, action_dim, stack, layers, macs,
+// weights, weight_bytes}. weights: "f32" (the default) or "f16" (every weight matrix stored and run as
+// binary16, file format version 3: half the bytes, the actions within about 1e-3).
+nlohmann::json export_checkpoint(const std::string& checkpoint, const std::string& out, const std::string& config_dir,
+                                 const std::string& weights = "f32");
 
 }  // namespace sapps

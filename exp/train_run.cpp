@@ -28,9 +28,9 @@
 
 namespace sapps {
 
-namespace {
-
 uint64_t test_seed(const TrainConfig& c, uint64_t seed) { return seed + c.eval.seed_offset; }
+
+namespace {
 
 // Metrics of one set of test episodes: actions[e] = T × A executed actions, couplings and returns.
 EvalResult summarise(const std::vector<std::vector<double>>& actions, const std::vector<double>& coupling_sums,

@@ -30,6 +30,9 @@ OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed);
 nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::string& out_dir, bool resume,
                             std::ostream& progress, bool tty, const std::string& init_from = "");
 
+// The seed of a run's test envs: apart from its training envs by eval.seed_offset.
+uint64_t test_seed(const TrainConfig& c, uint64_t seed);
+
 class TrainEnvs;
 // Deterministic test episodes of a policy on the config's test envs (eval.episodes, or `episodes` if > 0),
 // built from `envs` when given (a plant must be the training run's own). On a plant the episodes

@@ -1,4 +1,5 @@
-// Writes a few valid policy files (an ao and an mlp actor) as the fuzzer's starting corpus.
+// Writes a few valid policy files (ao, LipsNet-L, mlp actors; float32 and float16 weights) as the
+// fuzzer's starting corpus.
 #include <cmath>
 #include <string>
 
@@ -33,11 +34,15 @@ int main(int argc, char** argv) {
   lips.layers.push_back(layer(LayerGroup::k_out, 4, 1, Activation::none, rng));
   lips.layers.push_back(ao.layers.back());
   write_policy_file(dir + "/lipsnet.sapps", lips);
+  store_weights_as_f16(lips);  // version 3: binary16 weight matrices
+  write_policy_file(dir + "/lipsnet_f16.sapps", lips);
   PolicyModel mlp;
   mlp.obs_dim = 2, mlp.action_dim = 1;
   mlp.obs_offset.assign(2, 0), mlp.obs_scale.assign(2, 1), mlp.action_low = {-0.2f}, mlp.action_high = {0.2f};
   mlp.layers = {layer(LayerGroup::trunk, 2, 8, Activation::tanh, rng), layer(LayerGroup::trunk, 8, 8, Activation::relu, rng),
                 layer(LayerGroup::mean, 8, 1, Activation::none, rng)};
   write_policy_file(dir + "/mlp.sapps", mlp);
+  store_weights_as_f16(mlp);
+  write_policy_file(dir + "/mlp_f16.sapps", mlp);
   return 0;
 }

@@ -159,8 +159,8 @@ TEST(PolicyFile, BadFilesAreRefusedWithTheReason) {
   b[0] = 'X';
   expect_refused(b, "not a sapps policy file");
   b = good;
-  b[8] = 3;  // version 3
-  expect_refused(b, "format version 3; this sapps reads versions 1 to 2");
+  b[8] = 4;  // version 4
+  expect_refused(b, "format version 4; this sapps reads versions 1 to 3");
   b[8] = 2;  // version 2 is LipsNet's
   expect_refused(resealed(b), "version 2 without a LipsNet block");
   b = good;
@@ -353,6 +353,101 @@ TEST(PolicyRuntime, LoadsAFileWrittenAtomically) {
   a.act(obs, &x);
   b.act(obs, &y);
   EXPECT_EQ(x, y);
+}
+
+
+// --- float16 weights (format version 3, `sapps export --weights f16`) ---
+
+PolicyModel as_f16(PolicyModel m) {
+  store_weights_as_f16(m);
+  return m;
+}
+
+TEST(PolicyFileF16, RoundTripsAtHalfTheWeightBytes) {
+  for (const PolicyModel& f32 : {ao_model(5, 3, 4, 37, 1), mlp_model(7, 2, 20, 2)}) {
+    const PolicyModel m = as_f16(f32);
+    const std::string bytes = serialise_policy(m), plain = serialise_policy(f32);
+    uint32_t version;
+    std::memcpy(&version, &bytes[8], 4);
+    EXPECT_EQ(version, 3u);
+    size_t weights = 0, rows = 0;
+    for (const DenseLayer& l : m.layers) weights += l.weight.size(), rows += 1;
+    // 2 bytes fewer per weight, 4 more per layer-table row, at most 2 of padding per layer.
+    EXPECT_LE(bytes.size() + 2 * weights, plain.size() + 4 * rows + 2 * rows);
+    EXPECT_GE(bytes.size() + 2 * weights, plain.size() + 4 * rows);
+    const PolicyModel back = parse_policy(bytes.data(), bytes.size(), "mem");
+    EXPECT_EQ(serialise_policy(back), bytes);
+    for (size_t i = 0; i < m.layers.size(); ++i) {
+      EXPECT_EQ(back.layers[i].weight_format, WeightFormat::f16);
+      EXPECT_EQ(back.layers[i].weight, m.layers[i].weight);
+      EXPECT_EQ(back.layers[i].bias, f32.layers[i].bias) << "biases stay float32";
+      for (size_t k = 0; k < m.layers[i].weight.size(); ++k)  // the nearest binary16, relative 2^-11
+        ASSERT_LE(std::fabs(m.layers[i].weight[k] - f32.layers[i].weight[k]), std::fabs(f32.layers[i].weight[k]) * 0x1p-11 + 0x1p-25);
+    }
+  }
+}
+
+TEST(PolicyFileF16, BadF16FilesAndModelsAreRefused) {
+  PolicyModel m = as_f16(ao_model(5, 3, 4, 37, 1));
+  m.layers[2].weight[3] = 0.1f;  // not a binary16 value
+  try {
+    serialise_policy(m);
+    ADD_FAILURE() << "accepted";
+  } catch (const PolicyFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("layer 2 (act_head): weight 3 of a float16 layer is not a float16 value"), std::string::npos)
+        << e.what();
+  }
+  m = ao_model(5, 3, 4, 37, 1);
+  m.layers[1].weight[0] = 7e4f;  // beyond 65504
+  EXPECT_THROW(store_weights_as_f16(m), PolicyFileError);
+
+  const std::string good = serialise_policy(as_f16(ao_model(5, 3, 4, 37, 1)));
+  std::string b = good;
+  b[8] = 2;  // read as version 2: the layer table's fifth words are misread
+  EXPECT_THROW(parse_policy(resealed(b).data(), b.size(), "p"), PolicyFileError);
+  // The layer table starts after the header and the four vectors (obs 5, obs 5, action 3, action 3).
+  const size_t table = 64 + 4 * (5 + 5 + 3 + 3);
+  b = good;
+  const uint32_t unknown = 7;
+  std::memcpy(&b[table + 16], &unknown, 4);  // layer 0's weight format
+  expect_refused(resealed(b), "unknown weight format 7");
+  b = good;
+  const uint16_t inf = 0x7C00;
+  // Layer 0's first weight (after the layer table and the 4-byte source text "test").
+  std::memcpy(&b[table + 20 * 7 + 4], &inf, 2);
+  expect_refused(resealed(b), "NaN or infinite");
+  for (size_t n = 0; n < good.size(); n += 61) EXPECT_THROW(parse_policy(good.data(), n, "p"), PolicyFileError) << n;
+}
+
+// The F16C kernel reads the binary16 weights and sums the same float32 values in the same order as
+// the float32 kernel on the rounded weights: the actions agree bit for bit (LipsNet included).
+TEST(PolicyRuntimeF16, ActsBitForBitAsFloat32OnTheRoundedWeights) {
+  std::vector<PolicyModel> models = {ao_model(5, 3, 4, 37, 3), ao_model(25, 9, 7, 80, 4), mlp_model(7, 2, 70, 5)};
+  PolicyModel lips = ao_model(25, 9, 3, 40, 6);
+  lips.lipsnet = LipsNetKind::global, lips.lipsnet_eps = 1e-4f, lips.lipsnet_k = 0.8f;
+  models.push_back(lips);
+  for (const PolicyModel& f32 : models) {
+    const PolicyModel half = as_f16(f32);
+    PolicyModel rounded = half;
+    for (DenseLayer& l : rounded.layers) l.weight_format = WeightFormat::f32;
+    Policy a(half), b(rounded), exact(f32);
+    EXPECT_EQ(2 * a.weight_bytes(), b.weight_bytes()) << "the float16 panels are half the bytes";
+    Rng rng(9, 0);
+    std::vector<double> obs(size_t(f32.obs_dim)), x(size_t(f32.action_dim)), y(x.size()), z(x.size());
+    double worst = 0;
+    for (int k = 0; k < 120; ++k) {
+      if (k % 40 == 0) a.reset(), b.reset(), exact.reset();
+      for (double& o : obs) o = rng.normal();
+      a.act(obs.data(), x.data());
+      b.act(obs.data(), y.data());
+      exact.act(obs.data(), z.data());
+      ASSERT_EQ(x, y) << "step " << k;
+      for (size_t j = 0; j < x.size(); ++j) worst = std::max(worst, std::fabs(double(a.mean()[j]) - double(exact.mean()[j])));
+    }
+    // Against the float32 weights: a few 2^-11 relative errors summed over the layers.
+    EXPECT_LT(worst, 2e-2);
+    EXPECT_GT(worst, 0.0) << "the weights were rounded";
+  }
 }
 
 }  // namespace
