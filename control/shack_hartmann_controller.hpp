@@ -21,14 +21,24 @@ class ShackHartmannController : public AoController {
   const std::vector<double>& commands() const { return commands_; }
 
  private:
+  // The sensor's phase (arrays of Real) and the update; float for the per-lenslet optics (its float32
+  // path), double for the reference optics (float64 throughout).
+  template <class Real>
+  struct Phases {
+    AlignedVector<Real> modes;   // [mode][packed pixel], radians per metre of actuator
+    AlignedVector<Real> screen, phase;
+  };
+  template <class Real>
+  void iterate_with(Phases<Real>& p, int iterations);
   void iterate(AoEnv& env, int iterations);
   const AoSystem& system_;
   Rng noise_;
   int num_modes_, num_slopes_, packed_;
-  AlignedVector<float> mode_phase_;  // [mode][packed pixel], radians per metre of actuator
-  std::vector<double> commands_;     // metres per mode
+  bool float64_;                  // the sensor's reference optics: float64 phases
+  std::vector<double> commands_;  // metres per mode
   std::vector<double> screen_, slopes_;
-  AlignedVector<float> screen_packed_, phase_packed_;
+  Phases<float> f_;
+  Phases<double> d_;
 };
 
 }  // namespace sapps

@@ -103,6 +103,7 @@ struct AoConfig {
     int iterations = 10;                // loop iterations per env step
     std::string calibration = "reference";  // reference (2x derivative) | corrected
     double rcond = 1e-3;
+    std::string optics = "reference";   // reference (whole-plane Fresnel FFT, HCIPy's) | per_lenslet
   } shack_hartmann;
 
   struct Spgd {

@@ -110,6 +110,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(shack_hartmann, iterations, closed(1, 1000), "", "loop iterations per env step (on a frozen screen)"),
     KEY(shack_hartmann, calibration, {}, "reference|corrected", "interaction matrix: reference = 2× the derivative (as the thesis code), corrected = the derivative"),
     KEY(shack_hartmann, rcond, open_closed(0, 1), "", "Tikhonov regularisation of the reconstructor, relative to the largest singular value"),
+    KEY(shack_hartmann, optics, {}, "reference|per_lenslet", "spot formation: reference = the lenslet array on the whole pupil and one Fresnel FFT propagation, light spilling between cells (HCIPy's; float64, about 10x slower); per_lenslet = each cell's Fraunhofer spot on its own pixels"),
 
     // [spgd]
     KEY(spgd, gain, open_closed(0, 1e6), "", "SPGD gain"),

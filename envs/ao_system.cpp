@@ -170,6 +170,7 @@ const ShackHartmannSensor& AoSystem::shack_hartmann() const {
     p.star_magnitude = c.star_magnitude;
     p.frame_time = config_.atmosphere.time_step;
     p.photon_noise = c.photon_noise;
+    p.optics = c.optics == "per_lenslet" ? ShackHartmannOptics::per_lenslet : ShackHartmannOptics::fresnel_fft;
     sh_ = std::make_unique<ShackHartmannSensor>(pupil_, aperture_, p);
     const auto conv = c.calibration == "reference" ? CalibrationConvention::reference : CalibrationConvention::corrected;
     const Eigen::MatrixXd im = interaction_matrix(*sh_, modal_dm_->basis().modes, 0.01 * config_.sim.wavelength, conv);

@@ -119,8 +119,17 @@ PlantEnv::PlantEnv(PlantLink link, PlantTimeouts timeouts) : link_(std::move(lin
     obs_space_ = parse_box(field(reply, "observation_space", what), "observation_space", false);
     action_space_ = parse_box(field(reply, "action_space", what), "action_space", true);
     if (reply.contains("plant") && reply["plant"].is_string()) plant_name_ = reply["plant"].get<std::string>();
-    if (reply.contains("rate_hz")) rate_hz_ = number(reply["rate_hz"], "rate_hz");
-    if (reply.contains("max_steps")) max_steps_ = int(number(reply["max_steps"], "max_steps"));
+    if (reply.contains("rate_hz")) {
+      rate_hz_ = number(reply["rate_hz"], "rate_hz");
+      if (!(rate_hz_ >= 0) || !std::isfinite(rate_hz_)) throw PlantError("rate_hz must be finite and >= 0: " + dump(reply["rate_hz"]));
+    }
+    if (reply.contains("max_steps")) {
+      // An episode-length hint; anything but a whole number of steps that fits an int is a broken plant.
+      const double steps = number(reply["max_steps"], "max_steps");
+      if (!(steps >= 0 && steps <= 2147483647.0) || steps != std::floor(steps))
+        throw PlantError("max_steps must be a whole number in [0, 2147483647]: " + dump(reply["max_steps"]));
+      max_steps_ = int(steps);
+    }
   } catch (const PlantError& e) {
     fail(what, e.what());
   }

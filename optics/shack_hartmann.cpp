@@ -10,6 +10,7 @@
 #include "core/aligned.hpp"
 #include "core/error.hpp"
 #include "core/sincos.hpp"
+#include "optics/lenslet_fresnel.hpp"
 
 namespace sapps {
 
@@ -77,7 +78,11 @@ struct ShackHartmannSensor::Model {
   std::vector<double> ref_d, ref_f;  // reference centroids (x then y), pixels, per precision
   std::vector<double> ref_m;         // ref_d in metres (public)
   Plan all;                          // every lenslet with pixels (construction, camera_image)
-  Plan run;                          // the valid lenslets (measure)
+  Plan run;                          // the valid lenslets (measure); optics = fresnel_fft: only .pixel, the whole grid
+  // optics = fresnel_fft: the reference's whole-plane propagation, the aperture, each pixel's offset
+  // from its lenslet's centre along an axis (pixels).
+  std::shared_ptr<const LensletFresnelPropagator> fresnel;
+  std::vector<double> amp_full, axis_offset;
 
   template <class Real>
   const std::vector<AxisKernel<Real>>& kernels() const {
@@ -223,6 +228,23 @@ void transform_lines(const AxisKernel<Real>& K, const Real* in_re, const Real* i
   }
 }
 
+// Photon noise on a lenslet's expected counts n = Σλ, x = Σλ·a, y = Σλ·b (second moments cxx, cxy,
+// cyy): (n, x, y) ~ N(mean, Σλ·v·vᵀ) with v = (1, a, b), the sum of independent Poissons, drawn by the
+// Cholesky factor of the 3×3 covariance (3 normals).
+inline void draw_moments(double cxx, double cxy, double cyy, Rng& noise, double& n, double& x, double& y) {
+  const double l11 = std::sqrt(n);
+  const double l21 = x / l11, l31 = y / l11;
+  const double d22 = cxx - l21 * l21;
+  const double l22 = d22 > 0 ? std::sqrt(d22) : 0.0;
+  const double l32 = l22 > 0 ? (cxy - l21 * l31) / l22 : 0.0;
+  const double d33 = cyy - l31 * l31 - l32 * l32;
+  const double l33 = d33 > 0 ? std::sqrt(d33) : 0.0;
+  const double z1 = noise.normal(), z2 = noise.normal(), z3 = noise.normal();
+  n += l11 * z1;
+  x += l21 * z1 + l22 * z2;
+  y += l31 * z1 + l32 * z2 + l33 * z3;
+}
+
 // Propagates every batch of a plan and writes, per output slot, the centroid (pixels from the
 // lenslet centre, after noise and the 1e-10 floor) and optionally the expected flux (fraction of
 // the frame's photons) and the noiseless image. `phase` is packed, or the full grid if `full_grid`.
@@ -306,19 +328,7 @@ template <class Real>
       }
       if (noise) {
         if (n > 0 && n >= m.params.gaussian_threshold) {
-          // (n, x, y) ~ N(mean, Σλ·v·vᵀ) with v = (1, a, b): Cholesky of the 3×3 covariance.
-          const double cxx = count_scale * sxx[l], cxy = count_scale * sxy[l], cyy = count_scale * syy[l];
-          const double l11 = std::sqrt(n);
-          const double l21 = x / l11, l31 = y / l11;
-          const double d22 = cxx - l21 * l21;
-          const double l22 = d22 > 0 ? std::sqrt(d22) : 0.0;
-          const double l32 = l22 > 0 ? (cxy - l21 * l31) / l22 : 0.0;
-          const double d33 = cyy - l31 * l31 - l32 * l32;
-          const double l33 = d33 > 0 ? std::sqrt(d33) : 0.0;
-          const double z1 = noise->normal(), z2 = noise->normal(), z3 = noise->normal();
-          n += l11 * z1;
-          x += l21 * z1 + l22 * z2;
-          y += l31 * z1 + l32 * z2 + l33 * z3;
+          draw_moments(count_scale * sxx[l], count_scale * sxy[l], count_scale * syy[l], *noise, n, x, y);
         } else {  // few photons: draw every pixel
           n = x = y = 0;
           for (int v = 0; v < wy; ++v)
@@ -335,6 +345,59 @@ template <class Real>
       cen_x[b.slot[l]] = x / n;
       cen_y[b.slot[l]] = y / n;
     }
+  }
+}
+
+// optics = fresnel_fft: the whole pupil through the lenslet array and one Fresnel propagation
+// (optics/lenslet_fresnel.hpp), then, for lenslets ids[slot], the moments of the camera image over
+// each cell, photon noise and the 1e-10 floor as in propagate(). Writes centroids (pixels from the
+// centre), optionally the expected flux (fraction of the frame's photons) and the noiseless image.
+void fresnel_centroids(const Model& m, const std::vector<int>& ids, const double* phase, double photons, Rng* noise,
+                       double* cen_x, double* cen_y, double* flux_out, double* image_out, bool floor = true) {
+  const int n = m.grid.n;
+  thread_local std::vector<double> intensity;
+  intensity.resize(size_t(n) * n);
+  m.fresnel->intensity(phase, m.amp_full.data(), intensity.data());
+  const double count_scale = photons * m.intensity_scale;
+  if (image_out)
+    for (size_t p = 0; p < intensity.size(); ++p) image_out[p] = count_scale * intensity[p];
+  const std::vector<double>& a = m.axis_offset;
+  for (int slot = 0; slot < int(ids.size()); ++slot) {
+    const ShackHartmannLenslet& len = m.lenslets[size_t(ids[size_t(slot)])];
+    double s0 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0, ox = 0, oy = 0;
+    for (int v = len.y0; v < len.y1; ++v) {
+      double r0 = 0, r1 = 0, r2 = 0;
+      for (int u = len.x0; u < len.x1; ++u) {
+        const double I = intensity[size_t(v) * n + u];
+        r0 += I, r1 += a[size_t(u)] * I, r2 += a[size_t(u)] * a[size_t(u)] * I;
+      }
+      const double b = a[size_t(v)];
+      s0 += r0, sx += r1, sxx += r2, sy += b * r0, sxy += b * r1, syy += b * b * r0;
+    }
+    for (int u = len.x0; u < len.x1; ++u) ox += a[size_t(u)];
+    for (int v = len.y0; v < len.y1; ++v) oy += a[size_t(v)];
+    const int wx = len.x1 - len.x0, wy = len.y1 - len.y0;
+    double cn = count_scale * s0, cx = count_scale * sx, cy = count_scale * sy;
+    if (flux_out) flux_out[slot] = m.intensity_scale * s0;
+    if (noise) {
+      if (cn > 0 && cn >= m.params.gaussian_threshold) {
+        draw_moments(count_scale * sxx, count_scale * sxy, count_scale * syy, *noise, cn, cx, cy);
+      } else {
+        cn = cx = cy = 0;
+        for (int v = len.y0; v < len.y1; ++v)
+          for (int u = len.x0; u < len.x1; ++u) {
+            const double k = noise->poisson(count_scale * intensity[size_t(v) * n + u]);
+            cn += k, cx += k * a[size_t(u)], cy += k * a[size_t(v)];
+          }
+      }
+    }
+    if (floor) {
+      cn += kImageFloor * wx * wy;
+      cx += kImageFloor * ox * wy;
+      cy += kImageFloor * oy * wx;
+    }
+    cen_x[slot] = cx / cn;
+    cen_y[slot] = cy / cn;
   }
 }
 
@@ -430,7 +493,19 @@ template <class Real>
 void slopes_from_plan(const Model& m, const Real* phase, bool full_grid, double photons, Rng* noise, double* out,
                       const std::vector<double>* ref_px) {
   const int nv = int(m.valid.size());
-  propagate<Real>(m, m.run, phase, full_grid, photons, noise, out, out + nv, nullptr, nullptr);
+  if (m.fresnel) {
+    // The reference optics runs in float64 whatever the caller's precision; packed is the full grid.
+    (void)full_grid;
+    if constexpr (sizeof(Real) == sizeof(double)) {
+      fresnel_centroids(m, m.valid, phase, photons, noise, out, out + nv, nullptr, nullptr);
+    } else {
+      thread_local std::vector<double> wide;
+      wide.assign(phase, phase + m.grid.size());
+      fresnel_centroids(m, m.valid, wide.data(), photons, noise, out, out + nv, nullptr, nullptr);
+    }
+  } else {
+    propagate<Real>(m, m.run, phase, full_grid, photons, noise, out, out + nv, nullptr, nullptr);
+  }
   for (int i = 0; i < 2 * nv; ++i) out[i] = (out[i] - (ref_px ? (*ref_px)[i] : 0.0)) * m.pixel;
 }
 
@@ -475,7 +550,9 @@ ShackHartmannSensor::ShackHartmannSensor(const Grid& pupil, const std::vector<do
   if (!(power > 0)) throw InputError("ShackHartmannSensor: the aperture lets no light through");
   // Pixel power = photons · (δ_cam²/(λf))² · |Σ amp·e^{iφ}·K|² / Σ amp² (Fraunhofer with 1/(iλf)).
   const double s = m->pixel * m->pixel / (params.wavelength * m->focal);  // cycles per pixel² (1/72 in the thesis)
-  m->intensity_scale = s * s / power;
+  const bool fresnel = params.optics == ShackHartmannOptics::fresnel_fft;
+  // The Fresnel propagation keeps |E|² in the pupil's units: a pixel's fraction is |E_f|²/Σ amp².
+  m->intensity_scale = fresnel ? 1.0 / power : s * s / power;
 
   // Axis groups: pixel k (coordinate (k − origin)·δ_cam) belongs to the nearest centre m·pitch;
   // x/pitch = (k − origin)·lenslets/n. An exact tie goes to the upper centre (none occur when the
@@ -503,9 +580,19 @@ ShackHartmannSensor::ShackHartmannSensor(const Grid& pupil, const std::vector<do
     if (found < 0) found = int(m->patterns.size()), m->patterns.push_back(p);
     g.pattern = found;
   }
-  for (const Pattern& p : m->patterns) {
-    m->kernels_d.push_back(make_kernel<double>(p, s));
-    m->kernels_f.push_back(make_kernel<float>(p, s));
+  if (fresnel) {
+    m->axis_offset.resize(size_t(n));
+    for (const AxisGroup& g : m->groups)
+      for (int k = g.k0; k < g.k1; ++k) m->axis_offset[size_t(k)] = (k - pupil.origin) - double(g.m) * n / nl;
+    std::vector<double> distance(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) distance[size_t(k)] = m->axis_offset[size_t(k)] * m->pixel;
+    m->fresnel = std::make_shared<const LensletFresnelPropagator>(n, m->pixel, params.wavelength, m->focal, distance);
+    m->amp_full = aperture;
+  } else {
+    for (const Pattern& p : m->patterns) {
+      m->kernels_d.push_back(make_kernel<double>(p, s));
+      m->kernels_f.push_back(make_kernel<float>(p, s));
+    }
   }
 
   // Lenslets: rows of cells (y) outer, x fastest.
@@ -520,11 +607,20 @@ ShackHartmannSensor::ShackHartmannSensor(const Grid& pupil, const std::vector<do
   // Reference frame: unaberrated, noiseless, 1 photon. Its fluxes select the valid lenslets.
   std::vector<int> all_ids(m->lenslets.size());
   for (int i = 0; i < int(all_ids.size()); ++i) all_ids[i] = i;
-  m->all = make_plan(*m, all_ids, aperture);
+  if (fresnel) {
+    m->all.pixel.resize(size_t(pupil.size()));
+    for (int p = 0; p < pupil.size(); ++p) m->all.pixel[size_t(p)] = p;
+  } else {
+    m->all = make_plan(*m, all_ids, aperture);
+  }
   {
     const std::size_t nl_all = m->lenslets.size();
     std::vector<double> zero(m->all.pixel.size(), 0.0), cx(nl_all), cy(nl_all), fl(nl_all);
-    propagate<double>(*m, m->all, zero.data(), false, 1.0, nullptr, cx.data(), cy.data(), fl.data(), nullptr);
+    if (fresnel) {
+      fresnel_centroids(*m, all_ids, zero.data(), 1.0, nullptr, cx.data(), cy.data(), fl.data(), nullptr, false);
+    } else {
+      propagate<double>(*m, m->all, zero.data(), false, 1.0, nullptr, cx.data(), cy.data(), fl.data(), nullptr);
+    }
     const double fmax = *std::max_element(fl.begin(), fl.end());
     for (std::size_t i = 0; i < nl_all; ++i) {
       m->lenslets[i].reference_flux = fl[i];
@@ -532,14 +628,22 @@ ShackHartmannSensor::ShackHartmannSensor(const Grid& pupil, const std::vector<do
       if (m->lenslets[i].valid) m->valid.push_back(int(i));
     }
   }
-  m->run = make_plan(*m, m->valid, aperture);
   {
     const int nv = int(m->valid.size());
     m->ref_d.resize(2 * nv), m->ref_f.resize(2 * nv);
-    std::vector<double> zd(m->run.pixel.size(), 0.0);
-    std::vector<float> zf(m->run.pixel.size(), 0.0f);
-    propagate<double>(*m, m->run, zd.data(), false, 1.0, nullptr, m->ref_d.data(), m->ref_d.data() + nv, nullptr, nullptr);
-    propagate<float>(*m, m->run, zf.data(), false, 1.0, nullptr, m->ref_f.data(), m->ref_f.data() + nv, nullptr, nullptr);
+    if (fresnel) {
+      m->run.pixel = m->all.pixel;  // packed = the full grid: every pixel's light reaches the camera
+      const std::vector<double> zero(m->run.pixel.size(), 0.0);
+      // The reference estimates its calibration frames without the 1e-10 floor it adds in the loop.
+      fresnel_centroids(*m, m->valid, zero.data(), 1.0, nullptr, m->ref_d.data(), m->ref_d.data() + nv, nullptr, nullptr, false);
+      m->ref_f = m->ref_d;  // float input runs in float64 too
+    } else {
+      m->run = make_plan(*m, m->valid, aperture);
+      std::vector<double> zd(m->run.pixel.size(), 0.0);
+      std::vector<float> zf(m->run.pixel.size(), 0.0f);
+      propagate<double>(*m, m->run, zd.data(), false, 1.0, nullptr, m->ref_d.data(), m->ref_d.data() + nv, nullptr, nullptr);
+      propagate<float>(*m, m->run, zf.data(), false, 1.0, nullptr, m->ref_f.data(), m->ref_f.data() + nv, nullptr, nullptr);
+    }
     for (double r : m->ref_d) m->ref_m.push_back(r * m->pixel);
   }
   m_ = std::move(m);
@@ -572,6 +676,13 @@ void ShackHartmannSensor::measure_photons(const float* phase_rad, Rng* noise, do
   check_photons(photons);
   slopes_from_plan<float>(*m_, phase_rad, true, photons, m_->params.photon_noise ? noise : nullptr, slopes_out, &m_->ref_f);
 }
+void ShackHartmannSensor::calibration_slopes(const double* phase_rad, double* slopes_out) const {
+  if (!m_->fresnel) return measure_photons(phase_rad, nullptr, slopes_out, 1.0);
+  const int nv = int(m_->valid.size());
+  fresnel_centroids(*m_, m_->valid, phase_rad, 1.0, nullptr, slopes_out, slopes_out + nv, nullptr, nullptr, false);
+  for (int i = 0; i < 2 * nv; ++i) slopes_out[i] = (slopes_out[i] - m_->ref_d[size_t(i)]) * m_->pixel;
+}
+
 void ShackHartmannSensor::measure_packed(const double* phase_packed, Rng* noise, double* slopes_out, double photons) const {
   check_photons(photons);
   slopes_from_plan<double>(*m_, phase_packed, false, photons, m_->params.photon_noise ? noise : nullptr, slopes_out, &m_->ref_d);
@@ -594,7 +705,13 @@ std::vector<double> ShackHartmannSensor::camera_image(const double* phase_rad, d
   check_photons(photons);
   const std::size_t nl = m_->lenslets.size();
   std::vector<double> image(m_->grid.size(), 0.0), cx(nl), cy(nl);
-  propagate<double>(*m_, m_->all, phase_rad, true, photons, nullptr, cx.data(), cy.data(), nullptr, image.data());
+  if (m_->fresnel) {
+    std::vector<int> ids(nl);
+    for (std::size_t i = 0; i < nl; ++i) ids[i] = int(i);
+    fresnel_centroids(*m_, ids, phase_rad, photons, nullptr, cx.data(), cy.data(), nullptr, image.data());
+  } else {
+    propagate<double>(*m_, m_->all, phase_rad, true, photons, nullptr, cx.data(), cy.data(), nullptr, image.data());
+  }
   return image;
 }
 
@@ -615,9 +732,9 @@ Eigen::MatrixXd interaction_matrix(const ShackHartmannSensor& sensor, const std:
       throw InputError("interaction_matrix: mode " + std::to_string(j) + " has " + std::to_string(mode.size()) +
                        " values, the grid " + std::to_string(npix));
     for (int i = 0; i < npix; ++i) phase[i] = k2 * probe_m * mode[i];
-    sensor.measure_photons(phase.data(), nullptr, sp.data(), 1.0);
+    sensor.calibration_slopes(phase.data(), sp.data());
     for (int i = 0; i < npix; ++i) phase[i] = -k2 * probe_m * mode[i];
-    sensor.measure_photons(phase.data(), nullptr, sm.data(), 1.0);
+    sensor.calibration_slopes(phase.data(), sm.data());
     for (int i = 0; i < ns; ++i) im(i, j) = (sp[i] - sm[i]) / denom;
   }
   return im;

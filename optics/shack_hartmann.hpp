@@ -14,7 +14,7 @@
 //    with 12 or 40 lenslets). 240²/12: 169 cells with pixels (121 full 20×20, 44 half, 4 quarter);
 //  - the camera has the pupil-plane pixel pitch; a pixel's value is its power (|E|²·δ_cam²).
 //
-// DEVIATION from the reference. The reference propagates the whole lenslet plane by one Fresnel
+// DEVIATION from the reference (optics = per_lenslet; fresnel_fft is the reference's). The reference propagates the whole lenslet plane by one Fresnel
 // transfer-function FFT over f on a 2× zero-padded grid. Here each lenslet's focal-plane spot is
 // the Fraunhofer integral of its own cell (lens + Fresnel over f is exactly a Fourier transform
 // with kernel exp(−2πi (u−c)(x−c)/(λf)), up to a phase), evaluated as a small separable matrix
@@ -27,7 +27,8 @@
 // 4× fewer operations.
 //
 // Estimator: for each valid lenslet, centroid = Σ(I·x)/ΣI − x_centre (and y), with 1e-10 added to
-// every pixel as the reference does; slopes = [all x; all y] in metres on the camera, minus the
+// every pixel as the reference does in its loop (not in its calibration frames: fresnel_fft follows
+// that, per_lenslet adds it everywhere); slopes = [all x; all y] in metres on the camera, minus the
 // reference slopes of the unaberrated 1-photon frame. Valid lenslets: reference flux > 0.5 × the
 // largest (109 on 240²/12, as the reference).
 //
@@ -53,6 +54,13 @@
 
 namespace sapps {
 
+// How the spots are formed. fresnel_fft: the reference's own optics (HCIPy 0.6), the lenslet array's
+// phase on the whole magnified pupil and one Fresnel transfer-function propagation over f by FFT on a
+// 2× zero-padded grid (optics/lenslet_fresnel.hpp): light spills between cells as in the reference;
+// float64 whatever the input's precision, packed input = the full grid, ~10× the per-lenslet model's
+// time. per_lenslet: each cell's Fraunhofer spot on its own pixels (the DEVIATION above).
+enum class ShackHartmannOptics { fresnel_fft, per_lenslet };
+
 struct ShackHartmannParams {
   int lenslets = 12;              // lenslets across the magnified pupil
   double f_number = 50;           // lenslet focal length / pitch
@@ -62,6 +70,7 @@ struct ShackHartmannParams {
   double frame_time = 1e-4;       // seconds (the loop's Δt); a default for callers
   bool photon_noise = true;       // when false, measure() ignores the Rng
   double gaussian_threshold = 1e4;  // expected counts per lenslet above which (N, X, Y) is drawn jointly Gaussian
+  ShackHartmannOptics optics = ShackHartmannOptics::per_lenslet;
 
   // Throws ConfigError naming the field if a value is out of range.
   void validate() const;
@@ -109,6 +118,11 @@ class ShackHartmannSensor {
   // The same with the frame's total photon count given directly (calibration uses 1, noiseless).
   void measure_photons(const double* phase_rad, Rng* noise, double* slopes_out, double photons) const;
   void measure_photons(const float* phase_rad, Rng* noise, double* slopes_out, double photons) const;
+
+  // A calibration frame's slopes (interaction_matrix): noiseless, 1 photon; with the reference optics
+  // without the 1e-10 floor, as the reference estimates its calibration frames (per_lenslet: the same
+  // as measure_photons(phase, nullptr, out, 1)).
+  void calibration_slopes(const double* phase_rad, double* slopes_out) const;
 
   // Packed input, for callers that build the phase only where the sensor reads it (fastest):
   // packed[i] = full_grid_phase[packed_pixels()[i]] (pad slots repeat a real pixel and carry no

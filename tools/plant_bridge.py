@@ -298,7 +298,8 @@ def serve(io, plant, a, log):
             if cmd == "hello":
                 obs_space, act_space = plant.spaces()
                 reply.update(protocol=a.protocol, plant=plant.name, observation_space=obs_space,
-                             action_space=act_space, rate_hz=1.0 / a.dt, max_steps=a.max_steps)
+                             action_space=act_space, rate_hz=1.0 / a.dt,
+                             max_steps=a.max_steps if a.announce_max_steps is None else a.announce_max_steps)
             elif cmd == "reset":
                 obs, info = plant.reset(msg.get("seed"))
                 reply.update(obs=obs, info=info)
@@ -371,6 +372,8 @@ def main():
     p.add_argument("--protocol", type=int, default=PROTOCOL, help="protocol version to announce")
     p.add_argument("--announce-action-box", type=float, nargs=2, metavar=("LOW", "HIGH"),
                    help="announce this action box in hello (a plant that lies about its spaces)")
+    p.add_argument("--announce-max-steps", type=float, metavar="N",
+                   help="announce this episode length in hello (e.g. 1e10, beyond an int)")
     a = p.parse_args()
     if a.sensor_sigma is None:  # QuadcopterConfig: noise.sensor_sigma = 0, realistic.sensor_sigma = 0.01
         a.sensor_sigma = 0.01 if a.realistic else 0.0

@@ -167,8 +167,8 @@ TEST(ConfigPresets, RequiredKeysExist) {
                           "atmosphere.screen_file", "sim.precision", "shack_hartmann.photon_noise"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
   // One registry entry per member of AoConfig: sim 6, atmosphere 12, dm 12, action 2, fiber 8, detector 7,
-  // observation 2, reward 8, episode 2, shack_hartmann 9, spgd 3.
-  EXPECT_EQ(keys.size(), 71u);
+  // observation 2, reward 8, episode 2, shack_hartmann 10, spgd 3.
+  EXPECT_EQ(keys.size(), 72u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

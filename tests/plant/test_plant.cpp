@@ -376,4 +376,20 @@ TEST(Plant, HelloWithAnInvertedActionBoxIsRefused) {
   EXPECT_FALSE(std::filesystem::exists(out + "/checkpoint.pt")) << text;
 }
 
+// A plant that announces an episode length no int holds (found by the plant_reply fuzz target: the
+// conversion was undefined behaviour) or a fraction of a step is refused at hello, before any step.
+TEST(Plant, HelloWithAMaxStepsBeyondAnIntIsRefused) {
+  for (const char* steps : {"1e10", "2.5", "-1"}) {
+    SCOPED_TRACE(steps);
+    const std::string log = temp_file(std::string("bad_max_steps") + steps);
+    try {
+      PlantEnv env(PlantLink::spawn(bridge({"--announce-max-steps", steps, "--log", log})));
+      FAIL() << "accepted";
+    } catch (const PlantError& e) {
+      EXPECT_NE(std::string(e.what()).find("max_steps must be a whole number"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(count(read_lines(log), "step"), 0);
+  }
+}
+
 }  // namespace
