@@ -41,6 +41,8 @@ void add_bench_commands(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_train_commands(CLI::App& app);
+// sapps config: a training config as resolved, as JSON.
+void add_config_commands(CLI::App& app);
 void add_pipeline_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_tune_command(CLI::App& app);

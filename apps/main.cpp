@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   cli::add_render_command(app);
   cli::add_demo_command(app);
   cli::add_train_commands(app);
+  cli::add_config_commands(app);
   cli::add_pipeline_command(app);
   cli::add_sweep_command(app);
   cli::add_tune_command(app);
