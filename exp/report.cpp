@@ -116,6 +116,7 @@ void read_result(const std::string& file, Run& run) {
   run.metrics.action_fluctuation = number_field(j, "test_action_fluctuation", file);
   run.metrics.return_mean = number_field(j, "test_return", file);
   run.metrics.sm = number_field(j, "test_sm", file);
+  if (j.contains("update_action_fluctuation")) run.metrics.update_fluctuation = number_field(j, "update_action_fluctuation", file);
   run.steps = int64_t(unsigned_field(j, "steps", file));
   run.wall_s = number_field(j, "wall_s", file);
   run.seed = unsigned_field(j, "seed", file);
@@ -132,17 +133,19 @@ ReportRow row_for(const ExperimentKey& k) {
 
 // Aggregates the four metrics of `m` into the row.
 void aggregate(const std::vector<ReportMetrics>& m, ReportRow& r) {
-  std::vector<double> coupling, fluctuation, ret, sm;
+  std::vector<double> coupling, fluctuation, ret, sm, sampled;
   for (const auto& x : m) {
     coupling.push_back(x.coupling);
     fluctuation.push_back(x.action_fluctuation);
     ret.push_back(x.return_mean);
     sm.push_back(x.sm);
+    sampled.push_back(x.update_fluctuation);
   }
   r.coupling = mean_std(coupling);
   r.action_fluctuation = mean_std(fluctuation);
   r.return_mean = mean_std(ret);
   r.sm = mean_std(sm);
+  r.update_fluctuation = mean_std(sampled);
 }
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
@@ -363,6 +366,11 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
       t.references.push_back(std::move(row));
     }
   }
+  // Each method row relative to its experiment's Shack–Hartmann row.
+  for (ReportRow& g : t.groups)
+    for (const ReportRow& ref : t.references)
+      if (ref.experiment == g.experiment && ref.kind == "shack-hartmann" && ref.coupling.mean > 0)
+        g.of_shack_hartmann = {g.coupling.mean / ref.coupling.mean, g.coupling.std / ref.coupling.mean};
   return t;
 }
 
@@ -391,12 +399,15 @@ void check_run_logs(const ReportTable& t) {
 
 std::string report_markdown(const ReportTable& t) {
   std::ostringstream s;
-  s << "| experiment | method | seeds | coupling % | action fluctuation | return | Sm | steps |\n"
-    << "|---|---|---:|---:|---:|---:|---:|---:|\n";
+  // "% of SH": coupling relative to the experiment's Shack–Hartmann row; "fluctuation (sampled)":
+  // the reference's measure of the training updates (spec §6.1), Table 6.7's column.
+  s << "| experiment | method | seeds | coupling % | % of SH | action fluctuation | fluctuation (sampled) | return | Sm | steps |\n"
+    << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   auto line = [&](const ReportRow& r) {
     s << "| " << r.experiment << " | " << r.method << " | " << r.n << " | " << pm(r.coupling, 100, 2) << " | "
-      << pm(r.action_fluctuation, 1, 4) << " | " << pm(r.return_mean, 1, 3) << " | " << pm(r.sm, 1, 4) << " | "
-      << (r.steps >= 0 ? std::to_string(r.steps) : "–") << " |\n";
+      << (r.reference ? "–" : pm(r.of_shack_hartmann, 100, 1)) << " | " << pm(r.action_fluctuation, 1, 4) << " | "
+      << (r.reference ? "–" : pm(r.update_fluctuation, 1, 3)) << " | " << pm(r.return_mean, 1, 3) << " | "
+      << pm(r.sm, 1, 4) << " | " << (r.steps >= 0 ? std::to_string(r.steps) : "–") << " |\n";
   };
   // Each experiment's methods, then its references (both lists are in experiment order).
   size_t ref = 0;
@@ -419,7 +430,8 @@ std::string report_markdown(const ReportTable& t) {
 std::string report_csv(const ReportTable& t) {
   std::ostringstream s;
   s << "experiment,mode,velocity,r0,method,kind,reference,n,seeds,coupling_mean,coupling_std,"
-       "action_fluctuation_mean,action_fluctuation_std,return_mean,return_std,sm_mean,sm_std,steps,wall_s_mean\n";
+       "action_fluctuation_mean,action_fluctuation_std,return_mean,return_std,sm_mean,sm_std,steps,wall_s_mean,"
+       "of_shack_hartmann_mean,of_shack_hartmann_std,update_fluctuation_mean,update_fluctuation_std\n";
   auto line = [&](const ReportRow& r) {
     s << csv_field(r.experiment) << ',' << csv_field(r.mode) << ',' << csv_number(r.velocity) << ','
       << csv_number(r.r0) << ',' << csv_field(r.method) << ',' << csv_field(r.kind) << ','
@@ -428,7 +440,8 @@ std::string report_csv(const ReportTable& t) {
       << csv_number(r.action_fluctuation.mean) << ',' << csv_number(r.action_fluctuation.std) << ','
       << csv_number(r.return_mean.mean) << ',' << csv_number(r.return_mean.std) << ',' << csv_number(r.sm.mean)
       << ',' << csv_number(r.sm.std) << ',' << (r.steps >= 0 ? std::to_string(r.steps) : "") << ','
-      << csv_number(r.wall_s) << '\n';
+      << csv_number(r.wall_s) << ',' << csv_number(r.of_shack_hartmann.mean) << ',' << csv_number(r.of_shack_hartmann.std)
+      << ',' << csv_number(r.update_fluctuation.mean) << ',' << csv_number(r.update_fluctuation.std) << '\n';
   };
   for (const auto& r : t.groups) line(r);
   for (const auto& r : t.references) line(r);
@@ -454,6 +467,12 @@ nlohmann::json report_json(const ReportTable& t) {
                         {"return_std", num(r.return_mean.std)},
                         {"sm_mean", num(r.sm.mean)},
                         {"sm_std", num(r.sm.std)}};
+    if (!r.reference) {
+      j["of_shack_hartmann_mean"] = num(r.of_shack_hartmann.mean);
+      j["of_shack_hartmann_std"] = num(r.of_shack_hartmann.std);
+      j["update_fluctuation_mean"] = num(r.update_fluctuation.mean);
+      j["update_fluctuation_std"] = num(r.update_fluctuation.std);
+    }
     if (r.reference) {
       j["episodes"] = r.episodes;
     } else {

@@ -25,6 +25,9 @@ struct ReportMetrics {
   double action_fluctuation = 0;
   double return_mean = 0;
   double sm = 0;
+  // The reference's sampled fluctuation of the training updates (result.json's
+  // update_action_fluctuation, spec §6.1: Table 6.7's column); NaN where a run has none.
+  double update_fluctuation = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Runs a controller ("flat", "shack-hartmann", ...) on the test screens of (config, seed);
@@ -57,7 +60,10 @@ struct ReportRow {
   int n = 0;                // runs (method rows) or distinct seeds (reference rows)
   std::vector<uint64_t> seeds;
   std::vector<std::string> runs;  // method rows: the run folders, in path order
-  MeanStd coupling, action_fluctuation, return_mean, sm;
+  MeanStd coupling, action_fluctuation, return_mean, sm, update_fluctuation;
+  // Method rows: coupling as a fraction of the experiment's Shack–Hartmann row (Figs. 6.6, 6.9), when
+  // that reference is in the table: mean and std over seeds divided by its mean coupling.
+  MeanStd of_shack_hartmann;
   int64_t steps = -1;       // method rows: fewest env steps of its runs; -1 for references
   double wall_s = std::numeric_limits<double>::quiet_NaN();  // method rows: mean training time
   int episodes = 0;         // reference rows: test episodes per seed

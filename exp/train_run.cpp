@@ -74,11 +74,22 @@ void trim_logs(const std::string& dir, int epochs_kept, std::vector<nlohmann::js
   }
 }
 
+// The last value of `key` in a run folder's metrics.jsonl (null when no record has a finite one).
+nlohmann::json last_logged(const std::string& dir, const std::string& key) {
+  nlohmann::json v = nullptr;
+  std::ifstream in(dir + "/metrics.jsonl");
+  for (std::string line; std::getline(in, line);) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.contains(key) && j[key].is_number() && std::isfinite(j[key].get<double>())) v = j[key];
+  }
+  return v;
+}
+
 const std::vector<std::string>& csv_columns() {
   static const std::vector<std::string> cols = {
       "epoch",        "steps",          "train_return", "test_coupling_mean", "test_return", "test_action_fluctuation",
       "test_sm",      "loss_clip",      "loss_vf",      "entropy",            "loss_reg",    "lipsnet_k",
-      "steps_per_s",  "wall_s"};
+      "update_action_fluctuation",      "steps_per_s",  "wall_s"};
   return cols;
 }
 
@@ -372,6 +383,7 @@ nlohmann::json finished_run_result(const std::string& dir, const LoadedPolicy::P
                         {"steps_per_s", field("steps_per_s")},
                         {"seed", seed},
                         {"resumed_from_epoch", p.epoch},
+                        {"update_action_fluctuation", finite("update_action_fluctuation")},
                         {"rebuilt_from", "metrics.jsonl"}};
   write_file_atomically(dir + "/result.json", out.dump() + "\n");
   return out;
@@ -487,7 +499,8 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
                         {"wall_s", s.wall_s},
                         {"steps_per_s", s.steps_per_s},
                         {"seed", seed},
-                        {"resumed_from_epoch", s.resumed_from_epoch}};
+                        {"resumed_from_epoch", s.resumed_from_epoch},
+                        {"update_action_fluctuation", last_logged(out_dir, "update_action_fluctuation")}};
   write_file_atomically(out_dir + "/result.json", out.dump() + "\n");
   return out;
 }

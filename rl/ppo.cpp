@@ -73,8 +73,32 @@ void set_torch_threads() { use_blas_threads(1); }
 // over its rows), for the logs.
 struct ShardLoss {
   torch::Tensor loss, clip, vf, entropy, reg, k;
+  torch::Tensor mu, mu_next;  // detached μ(s), μ(s′) of the shard's rows, for the reference's fluctuation measure
   double weight = 1;
 };
+
+// The reference's "action fluctuation" (spec §6.1, Table 6.7's column): over a minibatch, the mean of
+// ‖ã′ − ã‖ with ã ~ π(·|s), ã′ ~ π(·|s′) freshly sampled from the current policy (the sampling noise
+// included: about σ√(2d)). Its own random stream per minibatch, so training draws nothing for it.
+double sampled_action_fluctuation(const torch::Tensor& mu, const torch::Tensor& mu_next, const torch::Tensor& log_std,
+                                  uint64_t seed, uint64_t stream) {
+  const torch::Tensor a = mu.contiguous(), b = mu_next.contiguous(), sigma = log_std.detach().exp().contiguous();
+  const int64_t n = a.size(0), d = a.size(1);
+  const float* pa = a.data_ptr<float>();
+  const float* pb = b.data_ptr<float>();
+  const float* ps = sigma.data_ptr<float>();
+  Rng rng(seed, stream);
+  double sum = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    double sq = 0;
+    for (int64_t j = 0; j < d; ++j) {
+      const double diff = double(pb[i * d + j]) - double(pa[i * d + j]) + double(ps[j]) * (rng.normal() - rng.normal());
+      sq += diff * diff;
+    }
+    sum += std::sqrt(sq);
+  }
+  return n > 0 ? sum / double(n) : 0.0;
+}
 
 // Adam groups: the policy (and, without ppo.value_lr, the critic), LipsNet's K at its own learning
 // rate, and the critic at ppo.value_lr when that is set (the reference QC's separate value Adam).
@@ -379,6 +403,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   nlohmann::json losses;  // this epoch's mean losses
   double loss_sums[5] = {0, 0, 0, 0, 0};
   int64_t loss_count = 0;
+  double fluctuation_sum = 0;  // the reference's per-minibatch action fluctuation, summed over the epoch
   const auto run_start = Clock::now();
   const int64_t steps_at_start = steps;
 
@@ -397,9 +422,10 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       rec["entropy"] = loss_sums[2] / double(loss_count);
       rec["loss_reg"] = loss_sums[3] / double(loss_count);
       if (lipsnet) rec["lipsnet_k"] = loss_sums[4] / double(loss_count);
+      rec["update_action_fluctuation"] = fluctuation_sum / double(loss_count);
     }
     std::fill(std::begin(loss_sums), std::end(loss_sums), 0.0);
-    loss_count = 0;
+    loss_count = 0, fluctuation_sum = 0;
     if (evaluate_now && evaluate) {
       summary.last_eval = evaluate(policy);
       rec["test_coupling_mean"] = summary.last_eval.coupling_mean;
@@ -543,6 +569,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
 
     // ---- learn: repeat_per_collect passes over shuffled minibatches ----
     std::vector<int64_t> perm(B);
+    int64_t minibatch_in_collect = 0;
     for (int rep = 0; rep < P.repeat_per_collect; ++rep) {
       if (P.recompute_adv && rep > 0) compute_returns();
       std::iota(perm.begin(), perm.end(), int64_t(0));
@@ -573,6 +600,13 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
               model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s);
           const torch::Tensor mu = mu_all.narrow(0, 0, n);
           if (lipsnet) out.k = model->actor->last_k;
+          out.mu = mu.detach();
+          if (sapps || caps) {
+            out.mu_next = mu_all.narrow(0, n, n).detach();
+          } else {
+            torch::NoGradGuard ng;  // a pass of its own, outside the loss (LipsNet's K was read above)
+            out.mu_next = model->mean(next_states.index_select(0, rows));
+          }
           const torch::Tensor ratio =
               torch::exp(log_prob(actions.index_select(0, rows), mu, model->log_std) - logp_old.index_select(0, rows));
           const torch::Tensor adv = adv_all.narrow(0, from, n);
@@ -610,6 +644,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           return out;
         };
         ShardLoss total;
+        std::vector<ShardLoss> shard_parts;  // n_shards > 1: each shard's loss terms
         if (n_shards == 1) {
           optimiser->zero_grad();
           total = shard_loss(0, len);
@@ -618,7 +653,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           // Data-parallel halves: each thread its rows' forward and backward into its own gradients
           // (torch::autograd::grad, no shared .grad), then the sum in shard order: the same
           // arithmetic for the same shard count, whatever the threads' timing.
-          std::vector<ShardLoss> parts(static_cast<size_t>(n_shards));
+          std::vector<ShardLoss>& parts = shard_parts;
+          parts.resize(static_cast<size_t>(n_shards));
           std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(n_shards));
           learner_pool->parallel_for(n_shards, [&](int h) {
             // OpenMP's thread count is per thread: a new thread would start torch's ops on a team of
@@ -665,6 +701,18 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           optimiser->step(P.max_grad_norm);
         } else {
           optimiser->step(P.max_grad_norm, *learner_pool);
+        }
+        {
+          // Before this minibatch's step: its shards' μ(s), μ(s′) in row order.
+          torch::Tensor mu_rows = total.mu, mu_next_rows = total.mu_next;
+          if (n_shards > 1) {
+            std::vector<torch::Tensor> a, b;
+            for (const ShardLoss& q : shard_parts) a.push_back(q.mu), b.push_back(q.mu_next);
+            mu_rows = torch::cat(a), mu_next_rows = torch::cat(b);
+          }
+          fluctuation_sum += sampled_action_fluctuation(mu_rows, mu_next_rows, model->log_std, run.seed ^ 0x4146'4c55ull,
+                                                        (uint64_t(updates) << 20) + uint64_t(minibatch_in_collect));
+          ++minibatch_in_collect;
         }
         if (n_shards == 1) {
           loss_sums[0] += total.clip.item<double>();

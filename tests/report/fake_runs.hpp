@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -40,14 +42,16 @@ struct FakeResult {
   long long steps;
   double wall_s;
   unsigned seed;
+  double update_fluctuation = std::numeric_limits<double>::quiet_NaN();  // written when finite
 };
 
 inline void write_result(const std::string& run_dir, const FakeResult& r) {
-  const nlohmann::json j = {{"test_coupling_mean", r.coupling}, {"test_action_fluctuation", r.fluctuation},
+  nlohmann::json j = {{"test_coupling_mean", r.coupling}, {"test_action_fluctuation", r.fluctuation},
                             {"test_return", r.ret},             {"test_sm", r.sm},
                             {"steps", r.steps},                 {"epochs", 1},
                             {"wall_s", r.wall_s},               {"steps_per_s", 1000.0},
                             {"seed", r.seed},                   {"resumed_from_epoch", -1}};
+  if (std::isfinite(r.update_fluctuation)) j["update_action_fluctuation"] = r.update_fluctuation;
   write_text(run_dir + "/result.json", j.dump() + "\n");
 }
 
@@ -58,15 +62,15 @@ inline void write_run(const std::string& run_dir, const std::string& preset, con
 
 // The standard tree of the tests (the numbers are dyadic so that means and stds are exact):
 //   runs/v50/sapps/seed{1,2,3}   coupling 0.5 0.625 0.75, fluctuation 1 2 3, return 10 12 14, Sm 0.25,
-//                                steps 3200 3200 1600, wall 1 2 3
+//                                steps 3200 3200 1600, wall 1 2 3, sampled update fluctuation 2.5 2.75 3
 //   runs/v50/sapps/seed4         config.toml only: unfinished
 //   runs/v50/ppo/seed{1,2}       coupling 0.25 0.75, fluctuation 4 6, return 1 3, Sm 0.5 1, steps 3200
 //   runs/deeper/v500/caps/seed7  coupling 0.4, one seed
 inline void write_standard_tree(const std::string& root) {
   const std::string s = root + "/runs/v50/sapps/";
-  write_run(s + "seed1", "ao/v50/sapps", {0.5, 1, 10, 0.25, 3200, 1, 1});
-  write_run(s + "seed2", "ao/v50/sapps", {0.625, 2, 12, 0.25, 3200, 2, 2});
-  write_run(s + "seed3", "ao/v50/sapps", {0.75, 3, 14, 0.25, 1600, 3, 3});
+  write_run(s + "seed1", "ao/v50/sapps", {0.5, 1, 10, 0.25, 3200, 1, 1, 2.5});
+  write_run(s + "seed2", "ao/v50/sapps", {0.625, 2, 12, 0.25, 3200, 2, 2, 2.75});
+  write_run(s + "seed3", "ao/v50/sapps", {0.75, 3, 14, 0.25, 1600, 3, 3, 3.0});
   write_config(s + "seed4", "ao/v50/sapps");
   write_run(root + "/runs/v50/ppo/seed1", "ao/v50/ppo", {0.25, 4, 1, 0.5, 3200, 10, 1});
   write_run(root + "/runs/v50/ppo/seed2", "ao/v50/ppo", {0.75, 6, 3, 1, 3200, 20, 2});

@@ -109,12 +109,14 @@ TEST(Report, MarkdownRows) {
   const std::string root = fresh_dir("t");
   write_standard_tree(root);
   const std::string md = report_markdown(build_report({root}, {}, SAPPS_CONFIG_DIR));
-  EXPECT_NE(md.find("| experiment | method | seeds | coupling % | action fluctuation | return | Sm | steps |"),
+  EXPECT_NE(md.find("| experiment | method | seeds | coupling % | % of SH | action fluctuation | fluctuation (sampled) | "
+                    "return | Sm | steps |"),
             std::string::npos) << md;
-  EXPECT_NE(md.find("| " + kV50 + " | PPO+SAPPS | 3 | 62.50 ± 12.50 | 2.0000 ± 1.0000 | 12.000 ± 2.000 | "
+  // No Shack–Hartmann row here: "% of SH" is n/a; the sampled fluctuation where result.json has it.
+  EXPECT_NE(md.find("| " + kV50 + " | PPO+SAPPS | 3 | 62.50 ± 12.50 | n/a | 2.0000 ± 1.0000 | 2.750 ± 0.250 | 12.000 ± 2.000 | "
                     "0.2500 ± 0.0000 | 1600 |"),
             std::string::npos) << md;
-  EXPECT_NE(md.find("| " + kV500 + " | PPO+CAPS | 1 | 40.00 ± – | 0.5000 ± – | 5.000 ± – | 0.1250 ± – | 3200 |"),
+  EXPECT_NE(md.find("| " + kV500 + " | PPO+CAPS | 1 | 40.00 ± – | n/a | 0.5000 ± – | n/a | 5.000 ± – | 0.1250 ± – | 3200 |"),
             std::string::npos) << md;
   EXPECT_LT(md.find("| PPO |"), md.find("| PPO+SAPPS |"));
 }
@@ -198,6 +200,11 @@ TEST(Report, ReferencesRunOnEachDistinctSeedWithTheFirstRunsConfig) {
   EXPECT_DOUBLE_EQ(flat.coupling.std, 0.125);
   EXPECT_EQ(flat.return_mean.mean, 2.0);
   EXPECT_EQ(t.references[1].method, "Shack–Hartmann");
+  // Methods relative to their experiment's Shack–Hartmann row (v50: 0.5 + 0.125·{1,2,3} → 0.75).
+  const ReportRow& s50 = find_row(t.groups, kV50, "PPO+SAPPS");
+  EXPECT_DOUBLE_EQ(s50.of_shack_hartmann.mean, 0.625 / 0.75);
+  EXPECT_DOUBLE_EQ(s50.of_shack_hartmann.std, 0.125 / 0.75);
+  EXPECT_DOUBLE_EQ(find_row(t.groups, kV500, "PPO+CAPS").of_shack_hartmann.mean, 0.4 / 1.375);
   EXPECT_EQ(t.references[3].n, 1);
   EXPECT_TRUE(std::isnan(t.references[3].coupling.std));
 

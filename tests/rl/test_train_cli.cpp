@@ -193,6 +193,32 @@ TEST(TrainCli, TensorBoardEventsMatchTheJsonl) {
   }
 }
 
+// The reference's action fluctuation (spec §6.1), logged per epoch beside sapps's executed-action
+// measure: fresh samples ã ~ π(·|s), ã′ ~ π(·|s′) per minibatch, so at the start (σ = e^-0.5, 9
+// actions, μ′ ≈ μ) it is about σ·√2·E[χ₉] ≈ 2.49, for every regulariser; it draws nothing from
+// the training's random stream (the same records otherwise: SameSeedSameLogs...).
+TEST(TrainCli, UpdateActionFluctuationIsTheReferencesSampledMeasure) {
+  for (const char* kind : {"none", "sapps", "caps"}) {
+    SCOPED_TRACE(kind);
+    const std::string a = fresh_dir(std::string("fluct_") + kind);
+    ASSERT_EQ(run_cli("train" + kTiny + " --set train.total_steps=240 --set regulariser.kind=" + kind + " --seed 5 --out " + a).code, 0);
+    int seen = 0;
+    for (const auto& r : records(a)) {
+      if (!r.contains("loss_clip")) continue;
+      ASSERT_TRUE(r.contains("update_action_fluctuation")) << r.dump();
+      const double f = r["update_action_fluctuation"];
+      EXPECT_GT(f, 2.2);
+      EXPECT_LT(f, 3.2);
+      ++seen;
+    }
+    EXPECT_EQ(seen, 3);
+    std::ifstream csv(a + "/metrics.csv");
+    std::string header;
+    std::getline(csv, header);
+    EXPECT_NE(header.find("update_action_fluctuation"), std::string::npos) << header;
+  }
+}
+
 TEST(TrainCli, QuadcopterPpoLearnsToHover) {
   const std::string a = fresh_dir("quad_learn");
   const auto r = run_cli("train --config quadcopter/ppo --set train.total_steps=200000 --seed 0 --out " + a);
