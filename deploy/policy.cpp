@@ -1,5 +1,6 @@
 #include "deploy/policy.hpp"
 
+#include <cpuid.h>
 #include <immintrin.h>
 
 #include <algorithm>
@@ -82,8 +83,12 @@ constexpr PanelKernelF16 kKernelsF16[9] = {nullptr,
                                            panel_matvec_f16<7>,
                                            panel_matvec_f16<8>};
 
+// CPUID leaf 1, ECX bit 29 (clang 14's __builtin_cpu_supports has no "f16c").
 bool cpu_has_f16c() {
-  static const bool has = __builtin_cpu_supports("f16c");
+  static const bool has = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    return __get_cpuid(1, &a, &b, &c, &d) && (c & (1u << 29)) != 0;
+  }();
   return has;
 }
 
