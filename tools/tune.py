@@ -15,17 +15,37 @@ import time
 
 import optuna
 
-# Search spaces per regulariser, centred on the thesis's Table 6.2 values (spec rl-reference.md §5.2):
-# key -> ("log", low, high) | ("float", low, high) | ("int", low, high) | ("choice", [values]).
-SPACES = {
-    "common": {"ppo.lr": ("log", 1e-7, 1e-4), "ppo.clip": ("choice", [0.05, 0.1, 0.2])},  # AO (lr 1e-6 there)
-    "common_other_envs": {"ppo.lr": ("log", 1e-5, 3e-3), "ppo.clip": ("choice", [0.1, 0.2, 0.3])},
+# Search spaces: key -> ("log", low, high) | ("float", low, high) | ("int", low, high) | ("choice", [values]).
+# The AO env's are the thesis's Table 6.3 (PPO and the smoothing terms, tuned for the quasi-static and
+# dynamic cases alike); its "buffer size 10 000 -> 30 000" has no key here: PPO empties its collect
+# buffer every 400 steps, so the size only bounds it. The other envs' are centred on their presets.
+AO_SPACES = {
+    "common": {
+        "ppo.lr": ("log", 1e-7, 1e-1),
+        "ppo.clip": ("float", 0.01, 0.40),
+        "ppo.batch_size": ("int", 64, 512),
+        "network.hidden": ("int", 80, 640),
+        "env.stack": ("int", 1, 10),
+        "episode.flat_mirror_at_reset": ("choice", [True, False]),
+    },
     "none": {},
-    "sapps": {"sapps.lambda": ("log", 1e-3, 1.0), "sapps.c_hm": ("float", 0.5, 10.0)},
-    "caps": {"caps.lambda_t": ("log", 1e-3, 1.0), "caps.lambda_s": ("log", 1e-3, 1.0), "caps.sigma": ("log", 1.0, 1000.0)},
+    "sapps": {"sapps.lambda": ("log", 1e-3, 1.0), "sapps.c_hm": ("log", 1e-2, 1e2)},
+    "caps": {"caps.lambda_t": ("log", 1e-3, 1.0), "caps.lambda_s": ("log", 1e-3, 1.0)},
+    # Not in Table 6.3 (LipsNet has no tuning table in the thesis): around Table 6.6's values.
     "lipsnet_g": {"lipsnet.lambda": ("log", 1e-8, 1e-3), "lipsnet.lr_k": ("log", 1e-8, 1e-4)},
     "lipsnet_l": {"lipsnet.lambda": ("log", 1e-8, 1e-3), "lipsnet.lr_k": ("log", 1e-8, 1e-4)},
 }
+OTHER_SPACES = {
+    "common": {"ppo.lr": ("log", 1e-5, 3e-3), "ppo.clip": ("choice", [0.1, 0.2, 0.3])},
+    "none": {},
+    "sapps": {"sapps.lambda": ("log", 1e-3, 1.0), "sapps.c_hm": ("float", 0.5, 10.0)},
+    "caps": {"caps.lambda_t": ("log", 1e-3, 1.0), "caps.lambda_s": ("log", 1e-3, 1.0), "caps.sigma": ("log", 1.0, 1000.0)},
+}
+
+
+def builtin_space(env, kind):
+    spaces = AO_SPACES if env == "ao" else OTHER_SPACES
+    return dict(spaces["common"], **spaces.get(kind, {}))
 
 
 def suggest(trial, space):
@@ -42,7 +62,10 @@ def suggest(trial, space):
             v = trial.suggest_categorical(key, spec[1])
         else:
             raise SystemExit(f"search space {key}: unknown kind {kind!r}")
-        sets.append(f"{key}={v!r}" if isinstance(v, float) else f"{key}={v}")
+        if isinstance(v, bool):
+            sets.append(f"{key}={'true' if v else 'false'}")  # TOML's spelling, not Python's
+        else:
+            sets.append(f"{key}={v!r}" if isinstance(v, float) else f"{key}={v}")
     return sets
 
 
@@ -83,7 +106,7 @@ def main():
         with open(a.space) as f:
             space = {k: tuple(v) for k, v in json.load(f).items()}
     else:
-        space = dict(SPACES["common" if a.env == "ao" else "common_other_envs"], **SPACES.get(a.kind, {}))
+        space = builtin_space(a.env, a.kind)
     if a.pruner == "median":
         pruner = optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=2)
     elif a.pruner == "none":

@@ -50,4 +50,44 @@ TEST(TuneCli, BadOverrideExitsTwoBeforeAnyTrial) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// The AO env's built-in spaces are the thesis's Table 6.3, key by key, and every bound is a value
+// `sapps train` takes (tools/tune.py's builtin_space, read through Debian's python3).
+TEST(TuneCli, BuiltInAoSpacesAreTable63) {
+  const std::string py = "/usr/bin/python3 -c \"import json,sys; sys.path.insert(0, '" + std::string(SAPPS_CONFIG_DIR) +
+                         "/../tools'); import tune; print(json.dumps({k: tune.builtin_space('ao', k) for k in "
+                         "('none', 'sapps', 'caps')}))\" 2>&1";
+  FILE* p = popen(py.c_str(), "r");
+  std::string text;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) text += buf;
+  ASSERT_EQ(pclose(p), 0) << text;
+  const nlohmann::json j = nlohmann::json::parse(text);
+  using V = std::vector<nlohmann::json>;
+  const nlohmann::json& c = j["caps"];
+  EXPECT_EQ(c["ppo.lr"], (V{"log", 1e-7, 1e-1}));
+  EXPECT_EQ(c["ppo.clip"], (V{"float", 0.01, 0.40}));
+  EXPECT_EQ(c["ppo.batch_size"], (V{"int", 64, 512}));
+  EXPECT_EQ(c["network.hidden"], (V{"int", 80, 640}));
+  EXPECT_EQ(c["env.stack"], (V{"int", 1, 10}));
+  EXPECT_EQ(c["episode.flat_mirror_at_reset"], (V{"choice", V{true, false}}));
+  EXPECT_EQ(c["caps.lambda_t"], (V{"log", 1e-3, 1.0}));
+  EXPECT_EQ(c["caps.lambda_s"], (V{"log", 1e-3, 1.0}));
+  EXPECT_EQ(j["sapps"]["sapps.lambda"], (V{"log", 1e-3, 1.0}));
+  EXPECT_EQ(j["sapps"]["sapps.c_hm"], (V{"log", 1e-2, 1e2}));
+  EXPECT_EQ(j["none"].size(), 6u);
+  EXPECT_EQ(j["sapps"].size(), 8u);
+  EXPECT_EQ(c.size(), 8u);
+  // Every low bound in one run, every high bound in another (a choice: its first and last value).
+  for (const char* kind : {"sapps", "caps"})
+    for (const bool high : {false, true}) {
+      std::string sets;
+      for (const auto& [key, spec] : j[kind].items()) {
+        const nlohmann::json& v = spec[0] == "choice" ? (high ? spec[1].back() : spec[1].front()) : spec[high ? 2 : 1];
+        sets += " --set " + key + "=" + v.dump();
+      }
+      const auto r = run_cli(std::string("config --config ao/quasi_static_dr0_5/") + kind + sets);
+      EXPECT_EQ(r.code, 0) << sets << ": " << r.out;
+    }
+}
+
 }  // namespace
