@@ -41,6 +41,7 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
   for (const char* name : {"ddpg", "sac", "sac_sapps", "td3", "td3_sapps"})
     expected.push_back(std::string("offpolicy/halfcheetah/") + name);
   for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("quadcopter/") + name);
+  for (const char* r : {"r1", "r2", "r3", "r4", "r5", "r6"}) expected.push_back(std::string("ao/rewards/") + r);  // Appendix E.2.3
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
@@ -66,7 +67,8 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
       continue;
     }
     EXPECT_EQ(c.train.algorithm, "ppo");
-    EXPECT_EQ(c.regulariser.kind, file == "ppo" ? "none" : file);
+    // ao/rewards/: Vanilla PPO, the file name its reward (RewardPresetsAreAppendixE2).
+    EXPECT_EQ(c.regulariser.kind, file == "ppo" || name.rfind("ao/rewards/", 0) == 0 ? "none" : file);
     EXPECT_TRUE(c.lipsnet.apply_k_regulariser);  // the fix is on by default
     EXPECT_EQ(c.sapps.epsilon, "half_normal");
     if (name.rfind("ao/", 0) != 0) continue;  // the MuJoCo presets: MujocoPresetsAreTableB
@@ -427,4 +429,27 @@ TEST(TrainDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {
 }
 
 }  // namespace
+// Appendix E.2.3's reward study: r1..r6 (Eq. E.2a-f) as weights of the env's reward terms, each
+// preset the D/r0 = 5 Vanilla PPO run (Table 6.4) with only [reward] changed; r4 is every preset's.
+TEST(TrainPresets, RewardPresetsAreAppendixE2) {
+  struct Case {
+    const char* name;
+    double coupling, ssim, tilt;
+  };
+  const TrainConfig ppo = load("ao/quasi_static_dr0_5/ppo");
+  for (const Case& k : {Case{"r1", 0, 0, 1}, Case{"r2", 0, 1, 0}, Case{"r3", 1, 0, 0}, Case{"r4", 1, 0, 0.05},
+                        Case{"r5", 1, 1, 0}, Case{"r6", 1, 1, 0.05}}) {
+    SCOPED_TRACE(k.name);
+    TrainConfig r = load(std::string("ao/rewards/") + k.name);
+    EXPECT_EQ(r.ao.reward.coupling_weight, k.coupling);
+    EXPECT_EQ(r.ao.reward.ssim_weight, k.ssim);
+    EXPECT_EQ(r.ao.reward.tilt_weight, k.tilt);
+    EXPECT_EQ(r.ao.reward.strehl_weight, 0.0);
+    r.ao.reward = ppo.ao.reward;
+    EXPECT_EQ(train_config_to_toml(r), train_config_to_toml(ppo));
+  }
+  EXPECT_EQ(ppo.ao.reward.coupling_weight, 1.0);
+  EXPECT_EQ(ppo.ao.reward.tilt_weight, 0.05);
+}
+
 }  // namespace sapps
