@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/tiny_ao_run.hpp"
 #include "tests/support/run_dirs.hpp"
 
 namespace {
@@ -15,10 +16,7 @@ namespace {
 using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
-const std::string kTiny =
-    " --config ao/v50/sapps --set train.envs=4 --set ppo.steps_per_collect=40 --set train.steps_per_epoch=80"
-    " --set ppo.batch_size=20 --set ppo.repeat_per_collect=2 --set network.hidden=16 --set eval.episodes=2"
-    " --set train.checkpoint_every_epochs=1 --set ppo.lr=1e-3 --set train.total_steps=240 --seed 1";
+const std::string kTiny = sapps::test::kTinyAoRun + " --set train.total_steps=240 --seed 1";
 
 // A finished tiny run's checkpoint, made once per process.
 const std::string& checkpoint() {

@@ -17,6 +17,7 @@
 #include "core/error.hpp"
 #include "core/zip_verify.hpp"
 #include "tests/support/cli_run.hpp"
+#include "tests/support/tiny_ao_run.hpp"
 #include "tests/support/run_dirs.hpp"
 
 namespace {
@@ -25,10 +26,7 @@ using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
 // A tiny AO run (4 envs, H = 16, 3 epochs of 80 steps): well under a second of training.
-const std::string kTiny =
-    " --config ao/v50/sapps --set train.envs=4 --set ppo.steps_per_collect=40 --set train.steps_per_epoch=80"
-    " --set ppo.batch_size=20 --set ppo.repeat_per_collect=2 --set network.hidden=16 --set eval.episodes=2"
-    " --set train.checkpoint_every_epochs=1 --set ppo.lr=1e-3 --set train.total_steps=240 --seed 1";
+const std::string kTiny = sapps::test::kTinyAoRun + " --set train.total_steps=240 --seed 1";
 
 // Per process: ctest runs each test in its own process, two at a time.
 std::string fresh_dir(const std::string& name) {

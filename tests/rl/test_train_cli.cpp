@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tests/support/cli_run.hpp"
+#include "tests/support/tiny_ao_run.hpp"
 #include "tests/support/run_dirs.hpp"
 #include "tests/support/tfevents_reader.hpp"
 
@@ -21,10 +22,7 @@ using sapps::test::run_cli;
 namespace fs = std::filesystem;
 
 // A tiny AO run of the thesis env (4 envs, H = 16): seconds, not hours.
-const std::string kTiny =
-    " --config ao/v50/sapps --set train.envs=4 --set ppo.steps_per_collect=40 --set train.steps_per_epoch=80"
-    " --set ppo.batch_size=20 --set ppo.repeat_per_collect=2 --set network.hidden=16 --set eval.episodes=2"
-    " --set train.checkpoint_every_epochs=1 --set ppo.lr=1e-3";
+const std::string kTiny = sapps::test::kTinyAoRun;
 
 std::string fresh_dir(const std::string& name) { return sapps::test::fresh_dir("train_cli_" + name); }
 
