@@ -49,6 +49,7 @@
 #include "envs/env.hpp"
 #include "envs/frame_stack.hpp"
 #include "envs/vector_env.hpp"
+#include "rl/networks.hpp"
 #include "rl/ppo.hpp"
 
 namespace sapps {
@@ -150,7 +151,9 @@ constexpr double kActorMacs = 508018.0 + 213.0 * 9, kCriticMacs = 508018.0 + 213
 // and of the 20 (= 50 · 8/20) steps that end a synthetic episode (the others are the next V(s)).
 constexpr double kRecomputeRows = 400.0 + 50.0 + 20.0;
 
+// LipsNet's Jacobian norm runs on the active units only, so its FLOPs depend on the data: not counted.
 double flop_per_gradient_step(const std::string& reg) {
+  if (reg == "lipsnet_g" || reg == "lipsnet_l") return 0;
   double per_repeat = 400.0 * 6.0 * (kActorMacs + kCriticMacs) + kRecomputeRows * 2.0 * kCriticMacs;
   if (reg == "sapps") per_repeat += 400.0 * 6.0 * kActorMacs;
   if (reg == "caps") per_repeat += 2.0 * 400.0 * 6.0 * kActorMacs;
@@ -174,6 +177,7 @@ void BM_LearnerGradientStep(benchmark::State& state, const std::string& reg) {
   state.counters["us_per_gradient_step"] = wall * 1e6;
   state.counters["cpu_us_per_gradient_step"] = cpu * 1e6;
   state.counters["gradient_steps_per_s"] = 1.0 / wall;
+  if (flop_per_gradient_step(reg) == 0) return;
   state.counters["GFLOP_per_s"] = flop_per_gradient_step(reg) / wall / 1e9;
   state.counters["GFLOP_per_s_cpu"] = flop_per_gradient_step(reg) / cpu / 1e9;
   state.counters["GFLOP_per_step"] = flop_per_gradient_step(reg) / 1e9;
@@ -181,6 +185,8 @@ void BM_LearnerGradientStep(benchmark::State& state, const std::string& reg) {
 BENCHMARK_CAPTURE(BM_LearnerGradientStep, ppo, std::string("none"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LearnerGradientStep, sapps, std::string("sapps"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LearnerGradientStep, caps, std::string("caps"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LearnerGradientStep, lipsnet_g, std::string("lipsnet_g"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LearnerGradientStep, lipsnet_l, std::string("lipsnet_l"))->ArgName("learner_threads")->Arg(1)->Arg(2)->UseManualTime()->Iterations(1)->Unit(benchmark::kMillisecond);
 
 // Single-core SGEMM through LibTorch (C = A·B, float32, A M×K, B K×N), one thread as in train_ppo.
 void BM_SgemmPeak(benchmark::State& state) {
@@ -307,6 +313,38 @@ void BM_ActorInference(benchmark::State& state) {
 BENCHMARK(BM_ActorInference)->ArgName("batch")->Arg(1)->Arg(50)->UseManualTime()->Iterations(1)
     ->Unit(benchmark::kMicrosecond);
 
+
+}  // namespace
+}  // namespace sapps
+
+// LipsNet's ‖∂f/∂x‖_F on the AO actor's combiner (640 → 213 → 213 → 213, float32, orthogonal init as
+// in training), a 128-row minibatch of random inputs: the value alone (arg 0) and value + weight
+// gradients (arg 1), one thread.
+namespace sapps {
+namespace {
+
+void BM_LipsNetJacobianNorm(benchmark::State& state) {
+  at::set_num_threads(1);
+  if (auto* set = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+  torch::manual_seed(5);
+  DenseStack f(std::vector<int>{640, 213, 213, 213}, "relu");
+  for (auto& l : f->layers) {
+    torch::NoGradGuard ng;
+    torch::nn::init::orthogonal_(l->weight, std::sqrt(2.0));
+    l->bias.zero_();
+  }
+  const torch::Tensor x = torch::relu(torch::randn({128, 640}));  // the heads' ReLU outputs
+  const bool backward = state.range(0) == 1;
+  for (auto _ : state) {
+    if (backward) {
+      relu_mlp_jacobian_frobenius(f, x).sum().backward();
+    } else {
+      torch::NoGradGuard ng;
+      benchmark::DoNotOptimize(relu_mlp_jacobian_frobenius(f, x).data_ptr<float>());
+    }
+  }
+}
+BENCHMARK(BM_LipsNetJacobianNorm)->ArgName("backward")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace sapps

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "rl/relu_jacobian_norm.hpp"
 
 namespace sapps {
 
@@ -65,45 +66,40 @@ TrunkImpl::TrunkImpl(const NetworkConfig& net, const StateLayout& l, bool use_li
   }
 }
 
-torch::Tensor TrunkImpl::forward(const torch::Tensor& state) {
+torch::Tensor TrunkImpl::forward(const torch::Tensor& state, torch::Tensor* k) {
   if (mlp) return mlp->forward(state);
   const int ob = layout.obs_block();
   const torch::Tensor x = torch::cat({obs_head->forward(state.narrow(1, 0, ob)),
                                       act_head->forward(state.narrow(1, ob, state.size(1) - ob))},
                                      1);
   if (!lipsnet) return combiner->forward(x);
-  const torch::Tensor f = combiner->forward(x);
-  const torch::Tensor jac = relu_mlp_jacobian_frobenius(combiner, x).unsqueeze(1);  // B × 1
-  last_k = global_k ? torch::nn::functional::softplus(k_param).expand({x.size(0), 1})
-                    : torch::nn::functional::softplus(k_out->forward(k_net->forward(x)));
-  return torch::tanh(last_k * f / (jac + lips_eps));
+  // One pass for f(x) and the masks of its pre-activations, which give ‖∂f/∂x‖_F.
+  std::vector<torch::Tensor> weights, masks;
+  torch::Tensor f = x;
+  for (auto& l : combiner->layers) {
+    const torch::Tensor z = l->forward(f);
+    masks.push_back(z > 0);
+    weights.push_back(l->weight);
+    f = torch::relu(z);
+  }
+  const torch::Tensor jac = torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks).clamp_min(1e-30)).unsqueeze(1);
+  const torch::Tensor kx = global_k ? torch::nn::functional::softplus(k_param).expand({x.size(0), 1})
+                                    : torch::nn::functional::softplus(k_out->forward(k_net->forward(x)));
+  if (k) *k = kx;
+  return torch::tanh(kx * f / (jac + lips_eps));
 }
 
 torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x) {
-  const auto& L = f->layers;
-  if (L.empty()) throw InputError("jacobian: empty network");
-  // Masks of every pre-activation (constants: their derivative is zero almost everywhere).
-  std::vector<torch::Tensor> masks;
+  if (f->layers.empty()) throw InputError("jacobian: empty network");
+  std::vector<torch::Tensor> weights, masks;
   torch::Tensor h = x;
-  {
-    for (auto l : L) {  // a holder copy shares the module
-      const torch::Tensor z = l->forward(h);
-      masks.push_back((z > 0).to(x.dtype()).detach());
-      h = torch::relu(z);
-    }
+  for (auto l : f->layers) {  // a holder copy shares the module
+    const torch::Tensor z = l->forward(h);
+    masks.push_back(z > 0);
+    weights.push_back(l->weight);
+    h = torch::relu(z);
   }
-  // P = D_n W_n ... D_2 W_2 D_1 (B × F_n × F_1), from the left.
-  const int n = int(L.size());
-  torch::Tensor p = masks[n - 1].unsqueeze(2) * L[n - 1]->weight.unsqueeze(0);  // B × F_n × F_{n-1}
-  for (int k = n - 2; k >= 1; --k) {
-    p = p * masks[k].unsqueeze(1);
-    p = torch::matmul(p, L[k]->weight);
-  }
-  p = p * masks[0].unsqueeze(1);  // B × F_n × F_1
-  const torch::Tensor& w1 = L[0]->weight;
-  const torch::Tensor gram = torch::matmul(w1, w1.t());  // F_1 × F_1
-  const torch::Tensor sq = (torch::matmul(p, gram) * p).sum({1, 2});
-  return torch::sqrt(sq.clamp_min(1e-30));
+  return torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks).clamp_min(1e-30));
 }
 
 ActorCriticImpl::ActorCriticImpl(const NetworkConfig& n, const RegulariserConfig& reg, const LipsNetConfig& lips,
@@ -124,8 +120,8 @@ ActorCriticImpl::ActorCriticImpl(const NetworkConfig& n, const RegulariserConfig
   if (actor->k_out) actor->k_out->bias.fill_(lips.k_init);
 }
 
-torch::Tensor ActorCriticImpl::mean(const torch::Tensor& state) {
-  const torch::Tensor m = mu->forward(actor->forward(state));
+torch::Tensor ActorCriticImpl::mean(const torch::Tensor& state, torch::Tensor* k) {
+  const torch::Tensor m = mu->forward(actor->forward(state, k));
   return net.max_action > 0 ? net.max_action * torch::tanh(m) : m;
 }
 

@@ -34,7 +34,9 @@ TORCH_MODULE(DenseStack);
 // The features of one network (actor or critic trunk).
 struct TrunkImpl : torch::nn::Module {
   TrunkImpl(const NetworkConfig& net, const StateLayout& layout, bool lipsnet, const LipsNetConfig& lips, bool global_k);
-  torch::Tensor forward(const torch::Tensor& state);
+  // LipsNet: K(x) (B × 1) into *k when given (a value per call, so that shards on two threads can
+  // run the same actor at once).
+  torch::Tensor forward(const torch::Tensor& state, torch::Tensor* k = nullptr);
   int features() const { return features_; }
 
   StateLayout layout;
@@ -45,20 +47,18 @@ struct TrunkImpl : torch::nn::Module {
   torch::Tensor k_param;            // LipsNet-G: K = softplus(k_param)
   DenseStack k_net{nullptr};        // LipsNet-L: hidden Tanh layers ...
   torch::nn::Linear k_out{nullptr}; // ... and a Softplus output
-  torch::Tensor last_k;             // K of the last forward (B × 1), for the λK² term
   int features_ = 0;
 };
 TORCH_MODULE(Trunk);
 
-// ‖∂f/∂x‖_F per sample for f = relu(W3 relu(W2 relu(W1 x + b1) + b2) + b3), in closed form:
-// J = D3 W3 D2 W2 D1 W1 with D_k the 0/1 masks of the pre-activations; ‖J‖_F² = Σ (P G) ⊙ P with
-// P = D3 W3 D2 W2 D1 and G = W1 W1ᵀ. Differentiable in the weights (the masks are constants).
+// ‖∂f/∂x‖_F per sample for a ReLU DenseStack f, in closed form on the active units
+// (rl/relu_jacobian_norm.hpp). Differentiable in the weights (the masks are constants).
 torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x);
 
 struct ActorCriticImpl : torch::nn::Module {
   ActorCriticImpl(const NetworkConfig& net, const RegulariserConfig& reg, const LipsNetConfig& lips,
                   const StateLayout& layout, int action_dim);
-  torch::Tensor mean(const torch::Tensor& state);   // μ(s), B × action_dim
+  torch::Tensor mean(const torch::Tensor& state, torch::Tensor* k = nullptr);  // μ(s), B × action_dim; LipsNet's K
   torch::Tensor value(const torch::Tensor& state);  // V(s), B
   torch::Tensor std() const { return log_std.exp(); }
   std::vector<torch::Tensor> k_parameters();        // LipsNet's K (own learning rate); empty otherwise

@@ -306,9 +306,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   const bool lipsnet = run.regulariser.kind == "lipsnet_g" || run.regulariser.kind == "lipsnet_l";
   // Learner shards (train.learner_threads): each minibatch's rows in that many contiguous parts, each
   // part's forward and backward on its own core, with single-threaded BLAS (two BLAS threads on
-  // 128-row products gave only 1.14-1.3x). LipsNet learns in one shard with BLAS threads instead:
-  // its K is a side output of the actor's forward (ActorNet::last_k), which two threads would share.
-  const int n_shards = lipsnet ? 1 : std::max(1, run.learner_threads);
+  // 128-row products gave only 1.14-1.3x). LipsNet's K comes back from each shard's own forward.
+  const int n_shards = std::max(1, run.learner_threads);
   const std::unique_ptr<ThreadPool> learner_pool = n_shards > 1 ? std::make_unique<ThreadPool>(n_shards) : nullptr;
   const std::vector<torch::Tensor> trainable = model->parameters();
   const int64_t collects_total = (run.total_steps + B - 1) / B;
@@ -596,15 +595,15 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
           torch::Tensor s2;
           if (sapps || caps) s2 = next_states.index_select(0, rows);
-          const torch::Tensor mu_all =
-              model->mean(sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s);
+          const torch::Tensor mu_all = model->mean(
+              sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s,
+              lipsnet ? &out.k : nullptr);
           const torch::Tensor mu = mu_all.narrow(0, 0, n);
-          if (lipsnet) out.k = model->actor->last_k;
           out.mu = mu.detach();
           if (sapps || caps) {
             out.mu_next = mu_all.narrow(0, n, n).detach();
           } else {
-            torch::NoGradGuard ng;  // a pass of its own, outside the loss (LipsNet's K was read above)
+            torch::NoGradGuard ng;  // a pass of its own, outside the loss
             out.mu_next = model->mean(next_states.index_select(0, rows));
           }
           const torch::Tensor ratio =

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "envs/frame_stack.hpp"
 #include "rl/ppo.hpp"
 #include "tests/rl/target_env.hpp"
 
@@ -113,6 +114,51 @@ TEST(Ppo, TwoLearnerShardsSameRecordsAndTheSameMathAsOne) {
     EXPECT_NE(a, one);  // the sums are rounded in another order
     for (size_t e = 1; e < a.size(); ++e)
       for (const char* k : {"loss_clip", "loss_vf", "loss_reg", "test_return"}) {
+        const double x = a[e][k].get<double>(), y = one[e][k].get<double>();
+        EXPECT_NEAR(x, y, 1e-3 * (std::abs(y) + 1e-3)) << k << " epoch " << e;
+      }
+  }
+}
+
+// LipsNet-G and -L (network.kind = ao on a frame-stacked target task, whose state has the AO layout)
+// with two learner shards: each shard's forward returns its own K, so the shards run at once and the
+// records repeat; they agree with one shard up to rounding.
+TEST(Ppo, LipsNetInTwoLearnerShardsSameRecordsAndTheSameMathAsOne) {
+  for (const char* kind : {"lipsnet_g", "lipsnet_l"}) {
+    SCOPED_TRACE(kind);
+    PpoRun r = small_run(9);
+    r.network.kind = "ao";
+    r.network.hidden = 24;
+    r.network.max_action = 1.0;
+    r.stack = 3;
+    r.frame_obs_dim = 1;
+    r.regulariser.kind = kind;
+    r.lipsnet.k_hidden = 8;
+    r.ppo.batch_size = 101;
+    r.ppo.repeat_per_collect = 2;
+    r.total_steps = 2000;
+    r.steps_per_epoch = 1000;
+    auto records = [&](const PpoRun& run) {
+      std::vector<std::unique_ptr<Env>> envs;
+      for (int i = 0; i < 10; ++i) envs.push_back(std::make_unique<FrameStack>(std::make_unique<test::TargetEnv>(i), 3));
+      VectorEnv venv(std::move(envs), 1);
+      std::vector<nlohmann::json> out;
+      train_ppo(run, venv, {}, [&](const nlohmann::json& j) {
+        nlohmann::json k = j;
+        k.erase("wall_s");
+        k.erase("steps_per_s");
+        out.push_back(k);
+      });
+      return out;
+    };
+    const auto one = records(r);
+    r.learner_threads = 2;
+    const auto a = records(r), b = records(r);
+    ASSERT_EQ(a.size(), 3u);
+    EXPECT_EQ(a, b);
+    for (size_t e = 1; e < a.size(); ++e)
+      for (const char* k : {"loss_clip", "loss_vf", "lipsnet_k", "update_action_fluctuation"}) {
+        ASSERT_TRUE(a[e].contains(k)) << k;
         const double x = a[e][k].get<double>(), y = one[e][k].get<double>();
         EXPECT_NEAR(x, y, 1e-3 * (std::abs(y) + 1e-3)) << k << " epoch " << e;
       }

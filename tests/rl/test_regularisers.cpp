@@ -124,6 +124,78 @@ TEST(LipsNet, JacobianNormIsDifferentiableInTheWeights) {
   EXPECT_NE(analytic, 0.0);
 }
 
+// The dense closed form (the one the active-unit version replaced), taped by LibTorch's autograd: P = Dn Wn ⋯ D1
+// as batched B × F × F products, ‖J‖_F² = Σ (P W1 W1ᵀ) ⊙ P.
+torch::Tensor dense_jacobian_sq_norm(const DenseStack& f, const torch::Tensor& x) {
+  const auto& L = f->layers;
+  std::vector<torch::Tensor> masks;
+  torch::Tensor h = x;
+  for (auto l : L) {
+    const torch::Tensor z = l->forward(h);
+    masks.push_back((z > 0).to(x.dtype()));
+    h = torch::relu(z);
+  }
+  const int n = int(L.size());
+  torch::Tensor p = torch::diag_embed(masks[n - 1]);
+  for (int k = n - 1; k >= 1; --k) p = torch::matmul(p, L[k]->weight) * masks[k - 1].unsqueeze(1);
+  const torch::Tensor gram = torch::matmul(L[0]->weight, L[0]->weight.t());
+  return (torch::matmul(p, gram) * p).sum({1, 2});
+}
+
+// Values and weight gradients of the active-unit form against the dense autograd one, for 1 to 4
+// layers and for the AO actor's combiner (640 → 213 → 213 → 213), float64 and float32.
+TEST(LipsNet, ActiveUnitJacobianNormMatchesTheDenseAutogradForm) {
+  struct Case {
+    std::vector<int> sizes;
+    torch::Dtype dtype;
+    double tol;
+  };
+  const std::vector<Case> cases{{{7, 5}, torch::kFloat64, 1e-12},
+                                {{9, 8, 6}, torch::kFloat64, 1e-12},
+                                {{12, 10, 9, 7}, torch::kFloat64, 1e-12},
+                                {{11, 9, 8, 7, 6}, torch::kFloat64, 1e-12},
+                                {{640, 213, 213, 213}, torch::kFloat64, 1e-10},
+                                {{640, 213, 213, 213}, torch::kFloat32, 1e-5}};
+  for (const Case& c : cases) {
+    torch::manual_seed(int64_t(c.sizes.size() * 31 + c.sizes[0]));
+    DenseStack f(c.sizes, "relu");
+    f->to(c.dtype);
+    {
+      torch::NoGradGuard ng;
+      for (auto& l : f->layers) l->bias.uniform_(-0.2, 0.4);  // some units off, most on
+    }
+    const torch::Tensor x = torch::randn({6, c.sizes[0]}, c.dtype);
+    const torch::Tensor up = torch::rand({6}, c.dtype);  // a different weight per sample
+    const torch::Tensor want = dense_jacobian_sq_norm(f, x);
+    (want * up).sum().backward();
+    std::vector<torch::Tensor> want_grad;
+    for (auto& l : f->layers) want_grad.push_back(l->weight.grad().clone()), l->weight.mutable_grad().zero_();
+    const torch::Tensor got = relu_mlp_jacobian_frobenius(f, x).pow(2);
+    (got * up).sum().backward();
+    const std::string label = std::to_string(c.sizes.size() - 1) + " layers from " + std::to_string(c.sizes[0]);
+    EXPECT_LE(((got - want).abs() - c.tol * want.abs()).max().item<double>(), 1e-29) << label;  // got ≥ 1e-30: the clamp
+    for (size_t k = 0; k < want_grad.size(); ++k) {
+      const double scale = want_grad[k].abs().max().item<double>();
+      ASSERT_GT(scale, 0.0) << label << ", layer " << k;
+      EXPECT_LE((f->layers[k]->weight.grad() - want_grad[k]).abs().max().item<double>(), c.tol * scale)
+          << label << ", layer " << k;
+    }
+  }
+}
+
+// Without gradient (the rollout), the same values and no tape.
+TEST(LipsNet, ActiveUnitJacobianNormWithoutGradient) {
+  torch::manual_seed(8);
+  DenseStack f(std::vector<int>{10, 8, 8, 6}, "relu");
+  f->to(torch::kFloat64);
+  const torch::Tensor x = torch::randn({5, 10}, torch::kFloat64);
+  const torch::Tensor with = relu_mlp_jacobian_frobenius(f, x);
+  torch::NoGradGuard ng;
+  const torch::Tensor without = relu_mlp_jacobian_frobenius(f, x);
+  EXPECT_FALSE(without.requires_grad());
+  EXPECT_EQ((with.detach() - without).abs().max().item<double>(), 0.0);
+}
+
 TEST(LipsNet, KRegulariser) {
   const torch::Tensor k = torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64);
   EXPECT_NEAR(lipsnet_k_term(k, 0.1).item<double>(), 0.1 * 14.0 / 3.0, 1e-15);
@@ -154,8 +226,10 @@ TEST(Networks, LipsNetGlobalKStartsAtSoftplusOfKInit) {
   LipsNetConfig lips;
   lips.k_init = 0.3;
   ActorCritic ac(net, reg, lips, StateLayout{2 * (4 + 2), 2, 4, 2}, 2);
-  (void)ac->mean(torch::rand({5, 12}));
-  EXPECT_NEAR(ac->actor->last_k[0][0].item<double>(), std::log1p(std::exp(0.3)), 1e-6);
+  torch::Tensor k;
+  (void)ac->mean(torch::rand({5, 12}), &k);
+  EXPECT_EQ(k.sizes(), (std::vector<int64_t>{5, 1}));
+  EXPECT_NEAR(k[0][0].item<double>(), std::log1p(std::exp(0.3)), 1e-6);
   EXPECT_EQ(ac->k_parameters().size(), 1u);
   EXPECT_EQ(ac->k_parameters().size() + ac->other_parameters().size(), ac->parameters().size());
 }
