@@ -69,12 +69,37 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
 
 void set_torch_threads() { use_blas_threads(1); }
 
-// A learner shard's loss (weighted by its share of the minibatch) and its terms (unweighted means
-// over its rows), for the logs.
+// A learner shard's part of a minibatch: rows of the actor's pass and rows of the critic's. The two
+// networks share nothing but the loss, so a shard may hold actor rows only, critic rows only, or some
+// of each; the parts are cut so that each shard has the same share of the work, with larger products
+// than halves of both (and, where a network lies on one shard, no gradients of it to add up).
+struct ShardRows {
+  int64_t actor_from = 0, actor_n = 0, critic_from = 0, critic_n = 0;
+};
+
+// `len` actor rows costing `actor_cost` each, then `len` critic rows costing 1, in `shards` contiguous
+// parts of equal cost. One shard: everything.
+std::vector<ShardRows> split_minibatch(int64_t len, int shards, double actor_cost) {
+  const double total = double(len) * (actor_cost + 1.0);
+  std::vector<int64_t> a(size_t(shards) + 1), c(size_t(shards) + 1);
+  for (int h = 0; h <= shards; ++h) {
+    const double cut = total * h / shards;
+    a[size_t(h)] = std::clamp<int64_t>(std::llround(cut / actor_cost), 0, len);
+    c[size_t(h)] = std::clamp<int64_t>(std::llround(cut - double(len) * actor_cost), 0, len);
+  }
+  a[size_t(shards)] = c[size_t(shards)] = len;
+  std::vector<ShardRows> out(static_cast<size_t>(shards));
+  for (int h = 0; h < shards; ++h)
+    out[size_t(h)] = {a[size_t(h)], a[size_t(h) + 1] - a[size_t(h)], c[size_t(h)], c[size_t(h) + 1] - c[size_t(h)]};
+  return out;
+}
+
+// A learner shard's loss (its terms weighted by its shares of the minibatch's actor and critic rows)
+// and its terms (unweighted means over its rows), for the logs.
 struct ShardLoss {
-  torch::Tensor loss, clip, vf, entropy, reg, k;
-  torch::Tensor mu, mu_next;  // detached μ(s), μ(s′) of the shard's rows, for the reference's fluctuation measure
-  double weight = 1;
+  torch::Tensor loss, clip, vf, entropy, reg, k;  // undefined where the shard has no rows of that network
+  torch::Tensor mu, mu_next;  // detached μ(s), μ(s′) of the shard's actor rows, for the reference's fluctuation measure
+  double actor_weight = 1, critic_weight = 1;
 };
 
 // The reference's "action fluctuation" (spec §6.1, Table 6.7's column): over a minibatch, the mean of
@@ -308,6 +333,11 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   // part's forward and backward on its own core, with single-threaded BLAS (two BLAS threads on
   // 128-row products gave only 1.14-1.3x). LipsNet's K comes back from each shard's own forward.
   const int n_shards = std::max(1, run.learner_threads);
+  // The work of one actor row against one critic row, for cutting minibatches into equal shards:
+  // the rows per sample of the actor's pass (μ(s′) and μ(s̄) too), the extra no-grad μ(s′) pass of the
+  // fluctuation measure where the loss has none (about a third of a forward and backward), and
+  // LipsNet's Jacobian norm (about 7 actor rows' work, bench_learner).
+  const double actor_cost = (sapps ? 2.0 : caps ? 3.0 : 4.0 / 3.0) * (lipsnet ? 8.0 : 1.0);
   const std::unique_ptr<ThreadPool> learner_pool = n_shards > 1 ? std::make_unique<ThreadPool>(n_shards) : nullptr;
   const std::vector<torch::Tensor> trainable = model->parameters();
   const int64_t collects_total = (run.total_steps + B - 1) / B;
@@ -585,73 +615,88 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         torch::Tensor e1_all, e2_all, s_bar_all;
         if (sapps) std::tie(e1_all, e2_all) = sapps_epsilons(run.sapps, len, rng);
         if (caps) s_bar_all = caps_perturbed_states(states.index_select(0, idx), run.caps, run.stack, run.frame_obs_dim, rng);
-        // One shard's share of the loss: its rows' terms, weighted by its share of the minibatch, so
+        // One shard's share of the loss: its rows' terms, weighted by its shares of the minibatch, so
         // that the shards' losses sum to the minibatch's (each term is a mean over rows).
-        auto shard_loss = [&](int64_t from, int64_t n) {
+        auto shard_loss = [&](const ShardRows& part) {
           ShardLoss out;
-          const double w = double(n) / double(len);
-          const torch::Tensor rows = idx.narrow(0, from, n);
-          const torch::Tensor s = states.index_select(0, rows);
-          // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
-          torch::Tensor s2;
-          if (sapps || caps) s2 = next_states.index_select(0, rows);
-          const torch::Tensor mu_all = model->mean(
-              sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s,
-              lipsnet ? &out.k : nullptr);
-          const torch::Tensor mu = mu_all.narrow(0, 0, n);
-          out.mu = mu.detach();
-          if (sapps || caps) {
-            out.mu_next = mu_all.narrow(0, n, n).detach();
-          } else {
-            torch::NoGradGuard ng;  // a pass of its own, outside the loss
-            out.mu_next = model->mean(next_states.index_select(0, rows));
-          }
-          const torch::Tensor ratio =
-              torch::exp(log_prob(actions.index_select(0, rows), mu, model->log_std) - logp_old.index_select(0, rows));
-          const torch::Tensor adv = adv_all.narrow(0, from, n);
-          out.clip = -torch::min(ratio * adv, torch::clamp(ratio, 1 - P.clip, 1 + P.clip) * adv).mean();
-          const torch::Tensor value = model->value(s);
-          const torch::Tensor ret = returns_t.index_select(0, rows);
-          if (P.value_clip) {
-            const torch::Tensor vo = v_old.index_select(0, rows);
-            const torch::Tensor v_clipped = vo + torch::clamp(value - vo, -P.clip, P.clip);
-            out.vf = torch::max((ret - value).pow(2), (ret - v_clipped).pow(2)).mean();
-          } else {
-            out.vf = (ret - value).pow(2).mean();
-          }
-          out.entropy = (0.5 + 0.5 * kLog2Pi + model->log_std).sum();  // the same for every state
-          out.loss = out.clip + P.vf_coef * out.vf - P.ent_coef * out.entropy;
-          out.reg = torch::zeros({}, torch::kFloat32);
-          if (sapps || caps) {
-            const torch::Tensor mu_next = mu_all.narrow(0, n, n);
-            if (sapps) {
-              const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
-              const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
-              out.reg = sapps_term(mu, mu_next, d, e1_all.narrow(0, from, n), e2_all.narrow(0, from, n), run.sapps.lambda,
-                                   run.sapps.c_hm);
+          const bool whole = part.actor_n == len && part.critic_n == len;
+          out.actor_weight = double(part.actor_n) / double(len);
+          out.critic_weight = double(part.critic_n) / double(len);
+          torch::Tensor actor_loss;
+          if (part.actor_n > 0) {
+            const int64_t from = part.actor_from, n = part.actor_n;
+            const torch::Tensor rows = idx.narrow(0, from, n);
+            const torch::Tensor s = states.index_select(0, rows);
+            // μ(s) and, for SAPPS and CAPS, μ(s′) (and μ(s̄)) in one actor pass: fewer, larger products.
+            torch::Tensor s2;
+            if (sapps || caps) s2 = next_states.index_select(0, rows);
+            const torch::Tensor mu_all = model->mean(
+                sapps ? torch::cat({s, s2}) : caps ? torch::cat({s, s2, s_bar_all.narrow(0, from, n)}) : s,
+                lipsnet ? &out.k : nullptr);
+            const torch::Tensor mu = mu_all.narrow(0, 0, n);
+            out.mu = mu.detach();
+            if (sapps || caps) {
+              out.mu_next = mu_all.narrow(0, n, n).detach();
             } else {
-              out.reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * n, n), run.caps.lambda_t, run.caps.lambda_s);
+              torch::NoGradGuard ng;  // a pass of its own, outside the loss
+              out.mu_next = model->mean(next_states.index_select(0, rows));
             }
-            out.loss = out.loss + out.reg;
+            const torch::Tensor ratio =
+                torch::exp(log_prob(actions.index_select(0, rows), mu, model->log_std) - logp_old.index_select(0, rows));
+            const torch::Tensor adv = adv_all.narrow(0, from, n);
+            out.clip = -torch::min(ratio * adv, torch::clamp(ratio, 1 - P.clip, 1 + P.clip) * adv).mean();
+            out.entropy = (0.5 + 0.5 * kLog2Pi + model->log_std).sum();  // the same for every state
+            out.reg = torch::zeros({}, torch::kFloat32);
+            if (sapps || caps) {
+              const torch::Tensor mu_next = mu_all.narrow(0, n, n);
+              if (sapps) {
+                const bool frames = run.sapps.distance == "frame_mean" && run.stack > 0;
+                const torch::Tensor d = observation_distance(s, s2, frames ? run.stack : 0, run.frame_obs_dim);
+                out.reg = sapps_term(mu, mu_next, d, e1_all.narrow(0, from, n), e2_all.narrow(0, from, n),
+                                     run.sapps.lambda, run.sapps.c_hm);
+              } else {
+                out.reg = caps_term(mu, mu_next, mu_all.narrow(0, 2 * n, n), run.caps.lambda_t, run.caps.lambda_s);
+              }
+            }
+            if (lipsnet && run.lipsnet.apply_k_regulariser) out.reg = lipsnet_k_term(out.k, run.lipsnet.lambda);
           }
-          if (lipsnet && run.lipsnet.apply_k_regulariser) {
-            out.reg = lipsnet_k_term(out.k, run.lipsnet.lambda);
-            out.loss = out.loss + out.reg;
+          if (part.critic_n > 0) {
+            const torch::Tensor rows = idx.narrow(0, part.critic_from, part.critic_n);
+            const torch::Tensor value = model->value(states.index_select(0, rows));
+            const torch::Tensor ret = returns_t.index_select(0, rows);
+            if (P.value_clip) {
+              const torch::Tensor vo = v_old.index_select(0, rows);
+              const torch::Tensor v_clipped = vo + torch::clamp(value - vo, -P.clip, P.clip);
+              out.vf = torch::max((ret - value).pow(2), (ret - v_clipped).pow(2)).mean();
+            } else {
+              out.vf = (ret - value).pow(2).mean();
+            }
           }
-          if (n != len) out.loss = out.loss * w;  // one shard: the loss exactly as written above
-          out.weight = w;
+          if (whole) {  // one shard: the loss exactly as written (and rounded) before shards existed
+            out.loss = out.clip + P.vf_coef * out.vf - P.ent_coef * out.entropy;
+            if (sapps || caps || (lipsnet && run.lipsnet.apply_k_regulariser)) out.loss = out.loss + out.reg;
+            return out;
+          }
+          if (part.actor_n > 0) actor_loss = (out.clip - P.ent_coef * out.entropy + out.reg) * out.actor_weight;
+          if (part.critic_n > 0) {
+            const torch::Tensor critic_loss = (P.vf_coef * out.vf) * out.critic_weight;
+            out.loss = actor_loss.defined() ? actor_loss + critic_loss : critic_loss;
+          } else {
+            out.loss = actor_loss;
+          }
           return out;
         };
         ShardLoss total;
         std::vector<ShardLoss> shard_parts;  // n_shards > 1: each shard's loss terms
         if (n_shards == 1) {
           optimiser->zero_grad();
-          total = shard_loss(0, len);
+          total = shard_loss(ShardRows{0, len, 0, len});
           total.loss.backward();
         } else {
-          // Data-parallel halves: each thread its rows' forward and backward into its own gradients
+          // Data-parallel parts: each thread its rows' forward and backward into its own gradients
           // (torch::autograd::grad, no shared .grad), then the sum in shard order: the same
           // arithmetic for the same shard count, whatever the threads' timing.
+          const std::vector<ShardRows> split = split_minibatch(len, n_shards, actor_cost);
           std::vector<ShardLoss>& parts = shard_parts;
           parts.resize(static_cast<size_t>(n_shards));
           std::vector<std::vector<torch::Tensor>> grads(static_cast<size_t>(n_shards));
@@ -659,39 +704,45 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
             // OpenMP's thread count is per thread: a new thread would start torch's ops on a team of
             // all cores, whose spinning workers take the other shard's core.
             at::set_num_threads(1);
-            const int64_t from = len * h / n_shards, to = len * (h + 1) / n_shards;
-            parts[size_t(h)] = shard_loss(from, to - from);
+            parts[size_t(h)] = shard_loss(split[size_t(h)]);
+            if (!parts[size_t(h)].loss.defined()) {  // no rows at all (a minibatch smaller than the shards)
+              grads[size_t(h)].assign(trainable.size(), torch::Tensor());
+              return;
+            }
             grads[size_t(h)] = torch::autograd::grad({parts[size_t(h)].loss}, trainable, {}, false, false, true);
             for (auto& g : grads[size_t(h)])
               if (g.defined() && !g.is_contiguous()) g = g.contiguous();  // summed and stepped as flat arrays
           });
-          // Shard 0's gradients += the others', in place, each thread a part of every tensor.
+          // Per parameter, the first shard's gradient that has one += the later ones', in place, each
+          // thread a part of every tensor; a network on one shard only has nothing to add.
+          std::vector<int> first(trainable.size(), -1);
+          for (size_t i = 0; i < trainable.size(); ++i)
+            for (int q = 0; q < n_shards && first[i] < 0; ++q)
+              if (grads[size_t(q)][i].defined()) first[i] = q;
           learner_pool->parallel_for(n_shards, [&](int h) {
             for (size_t i = 0; i < trainable.size(); ++i) {
-              torch::Tensor& g0 = grads[0][i];
-              if (!g0.defined()) continue;
+              if (first[i] < 0) continue;
+              torch::Tensor& g0 = grads[size_t(first[i])][i];
               const size_t n = size_t(g0.numel()), lo = n * size_t(h) / size_t(n_shards),
                            hi = n * size_t(h + 1) / size_t(n_shards);
               float* out = g0.data_ptr<float>();
-              for (int q = 1; q < n_shards; ++q) {
+              for (int q = first[i] + 1; q < n_shards; ++q) {
+                if (!grads[size_t(q)][i].defined()) continue;
                 const float* in = grads[size_t(q)][i].data_ptr<float>();
                 for (size_t e = lo; e < hi; ++e) out[e] += in[e];
               }
             }
           });
-          for (size_t i = 0; i < trainable.size(); ++i) {
-            for (int q = 1; q < n_shards; ++q)
-              if (grads[0][i].defined() != grads[size_t(q)][i].defined())
-                throw std::logic_error("ppo: a parameter has a gradient in one learner shard only");
-            trainable[i].mutable_grad() = grads[0][i];  // undefined where no shard used it: Adam skips it
-          }
-          total = parts[0];
-          for (int h = 0; h < n_shards; ++h) {
-            const ShardLoss& q = parts[size_t(h)];
-            loss_sums[0] += q.weight * q.clip.item<double>();  // the minibatch's means, from its shards'
-            loss_sums[1] += q.weight * q.vf.item<double>();
-            loss_sums[3] += q.weight * q.reg.item<double>();
-            if (lipsnet) loss_sums[4] += q.weight * q.k.mean().item<double>();
+          for (size_t i = 0; i < trainable.size(); ++i)  // undefined where no shard used it: Adam skips it
+            trainable[i].mutable_grad() = first[i] < 0 ? torch::Tensor() : grads[size_t(first[i])][i];
+          for (const ShardLoss& q : parts) {  // the minibatch's means, from its shards'
+            if (q.clip.defined()) {
+              loss_sums[0] += q.actor_weight * q.clip.item<double>();
+              loss_sums[3] += q.actor_weight * q.reg.item<double>();
+              if (lipsnet) loss_sums[4] += q.actor_weight * q.k.mean().item<double>();
+              if (!total.entropy.defined()) total.entropy = q.entropy;
+            }
+            if (q.vf.defined()) loss_sums[1] += q.critic_weight * q.vf.item<double>();
           }
           loss_sums[2] += total.entropy.item<double>();
         }
@@ -706,7 +757,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           torch::Tensor mu_rows = total.mu, mu_next_rows = total.mu_next;
           if (n_shards > 1) {
             std::vector<torch::Tensor> a, b;
-            for (const ShardLoss& q : shard_parts) a.push_back(q.mu), b.push_back(q.mu_next);
+            for (const ShardLoss& q : shard_parts)
+              if (q.mu.defined()) a.push_back(q.mu), b.push_back(q.mu_next);
             mu_rows = torch::cat(a), mu_next_rows = torch::cat(b);
           }
           fluctuation_sum += sampled_action_fluctuation(mu_rows, mu_next_rows, model->log_std, run.seed ^ 0x4146'4c55ull,
