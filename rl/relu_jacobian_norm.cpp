@@ -1,6 +1,7 @@
 #include "rl/relu_jacobian_norm.hpp"
 
 #include <dlfcn.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <stdexcept>
@@ -59,11 +60,17 @@ struct ActiveSets {
   std::vector<int64_t> index;       // per sample, per layer: the active units, concatenated
   std::vector<int64_t> index_at;    // [b * layers + k]: where layer k's list of sample b starts
   std::vector<int64_t> count;       // [b * layers + k]: its length
+  std::vector<uint8_t> mask_bits;  // per sample, per layer: a bit per unit (the AVX2 packing's masks)
+  std::vector<int64_t> bits_at;     // [b * layers + k]: where those bytes start
   std::vector<int64_t> buffer_at;   // [b]: where sample b's products start in the saved buffer
   int64_t buffer_size = 0;
   const int64_t* units(int64_t b, int k) const { return index.data() + index_at[size_t(b * layers + k)]; }
   int64_t n(int64_t b, int k) const { return count[size_t(b * layers + k)]; }
+  const uint8_t* bits(int64_t b, int k) const { return mask_bits.data() + bits_at[size_t(b * layers + k)]; }
 };
+
+// Packed blocks are read and written 8 floats at a time: every buffer has this much slack at its end.
+constexpr int64_t kSlack = 8;
 
 // Per sample, the buffer holds M_k = W_k[a_k, a_k−1] (k = 2…n), the products P_k = M_k ⋯ M_2
 // (k = 3…n; P_2 = M_2) and QG = P_n · G[a1, a1].
@@ -81,14 +88,19 @@ ActiveSets active_sets(const std::vector<torch::Tensor>& masks) {
   s.batch = masks[0].size(0);
   s.index_at.resize(size_t(s.batch * s.layers));
   s.count.resize(size_t(s.batch * s.layers));
+  s.bits_at.resize(size_t(s.batch * s.layers));
   std::vector<torch::Tensor> m;
   for (const auto& x : masks) m.push_back((x != 0).to(torch::kUInt8).contiguous());
   for (int64_t b = 0; b < s.batch; ++b)
     for (int k = 0; k < s.layers; ++k) {
-      const uint8_t* row = m[size_t(k)].data_ptr<uint8_t>() + b * m[size_t(k)].size(1);
+      const int64_t width = m[size_t(k)].size(1);
+      const uint8_t* row = m[size_t(k)].data_ptr<uint8_t>() + b * width;
       s.index_at[size_t(b * s.layers + k)] = int64_t(s.index.size());
-      for (int64_t j = 0; j < m[size_t(k)].size(1); ++j)
-        if (row[j]) s.index.push_back(j);
+      s.bits_at[size_t(b * s.layers + k)] = int64_t(s.mask_bits.size());
+      s.mask_bits.resize(s.mask_bits.size() + size_t((width + 7) / 8), 0);
+      uint8_t* bits = s.mask_bits.data() + s.bits_at[size_t(b * s.layers + k)];
+      for (int64_t j = 0; j < width; ++j)
+        if (row[j]) s.index.push_back(j), bits[j / 8] = uint8_t(bits[j / 8] | (1u << (j % 8)));
       s.count[size_t(b * s.layers + k)] = int64_t(s.index.size()) - s.index_at[size_t(b * s.layers + k)];
     }
   s.buffer_at.resize(size_t(s.batch));
@@ -99,20 +111,81 @@ ActiveSets active_sets(const std::vector<torch::Tensor>& masks) {
   return s;
 }
 
-// A[rows, cols] of a row-major matrix with `ld` columns, into `out` (|rows| × |cols|).
+// A[rows, cols] of a row-major matrix with `ld` columns, into `out` (|rows| × |cols|); `bits` marks
+// the columns. float: AVX2 left-packing, 8 columns per step (may write kSlack floats past the block).
 template <class T>
-void gather(const T* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t* cols, int64_t nc, T* out) {
+void gather(const T* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t* cols, int64_t nc, const uint8_t*,
+            T* out) {
   for (int64_t i = 0; i < nr; ++i) {
     const T* src = a + rows[i] * ld;
     for (int64_t j = 0; j < nc; ++j) out[i * nc + j] = src[cols[j]];
   }
 }
 
+// a[rows, cols] += in (|rows| × |cols|).
 template <class T>
-void scatter_add(T* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t* cols, int64_t nc, const T* in) {
+void scatter_add(T* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t* cols, int64_t nc, const uint8_t*,
+                 const T* in) {
   for (int64_t i = 0; i < nr; ++i) {
     T* dst = a + rows[i] * ld;
     for (int64_t j = 0; j < nc; ++j) dst[cols[j]] += in[i * nc + j];
+  }
+}
+
+// For each 8-bit lane mask: the lanes to read so that the set ones come first (pack), for each lane
+// its rank among the set lanes (expand), and an all-ones word on the set lanes (keep).
+struct LaneTables {
+  alignas(32) int32_t pack[256][8];
+  alignas(32) int32_t expand[256][8];
+  alignas(32) int32_t keep[256][8];
+  LaneTables() {
+    for (int m = 0; m < 256; ++m) {
+      int r = 0;
+      for (int lane = 0; lane < 8; ++lane) {
+        pack[m][lane] = expand[m][lane] = keep[m][lane] = 0;
+        if (m >> lane & 1) pack[m][r] = lane, expand[m][lane] = r++, keep[m][lane] = -1;
+      }
+    }
+  }
+};
+const LaneTables kLanes;
+
+template <>
+void gather<float>(const float* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t*, int64_t nc,
+                   const uint8_t* bits, float* out) {
+  for (int64_t i = 0; i < nr; ++i) {
+    const float* src = a + rows[i] * ld;
+    float* o = out + i * nc;
+    int64_t j = 0;
+    for (; j + 8 <= ld; j += 8) {
+      const uint8_t m = bits[j / 8];
+      const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLanes.pack[m]));
+      _mm256_storeu_ps(o, _mm256_permutevar8x32_ps(_mm256_loadu_ps(src + j), perm));
+      o += __builtin_popcount(m);
+    }
+    for (; j < ld; ++j)
+      if (bits[j / 8] >> (j % 8) & 1) *o++ = src[j];
+  }
+}
+
+template <>
+void scatter_add<float>(float* a, int64_t ld, const int64_t* rows, int64_t nr, const int64_t*, int64_t nc,
+                        const uint8_t* bits, const float* in) {
+  for (int64_t i = 0; i < nr; ++i) {
+    float* dst = a + rows[i] * ld;
+    const float* v = in + i * nc;
+    int64_t j = 0;
+    for (; j + 8 <= ld; j += 8) {
+      const uint8_t m = bits[j / 8];
+      if (m == 0) continue;
+      const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(kLanes.expand[m]));
+      const __m256 keep = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(kLanes.keep[m])));
+      const __m256 placed = _mm256_and_ps(_mm256_permutevar8x32_ps(_mm256_loadu_ps(v), perm), keep);
+      _mm256_storeu_ps(dst + j, _mm256_add_ps(_mm256_loadu_ps(dst + j), placed));
+      v += __builtin_popcount(m);
+    }
+    for (; j < ld; ++j)
+      if (bits[j / 8] >> (j % 8) & 1) dst[j] += *v++;
   }
 }
 
@@ -132,7 +205,8 @@ T sample_forward(const ActiveSets& s, int64_t b, const std::vector<const T*>& w,
   T* at = buf;
   for (int k = 1; k < L; ++k) {
     m[size_t(k)] = at;
-    gather(w[size_t(k)], fan_in[size_t(k)], s.units(b, k), s.n(b, k), s.units(b, k - 1), s.n(b, k - 1), at);
+    gather(w[size_t(k)], fan_in[size_t(k)], s.units(b, k), s.n(b, k), s.units(b, k - 1), s.n(b, k - 1), s.bits(b, k - 1),
+           at);
     at += s.n(b, k) * s.n(b, k - 1);
   }
   p[1] = m[1];
@@ -143,8 +217,8 @@ T sample_forward(const ActiveSets& s, int64_t b, const std::vector<const T*>& w,
   }
   const int64_t an = s.n(b, L - 1);
   T* qg = at;
-  scratch.resize(size_t(a1 * a1));
-  gather(g, f1, u1, a1, u1, a1, scratch.data());
+  scratch.resize(size_t(a1 * a1 + kSlack));
+  gather(g, f1, u1, a1, u1, a1, s.bits(b, 0), scratch.data());
   gemm(false, false, an, a1, a1, p[size_t(L - 1)], scratch.data(), qg);
   const T* q = p[size_t(L - 1)];
   double sq = 0;
@@ -173,23 +247,24 @@ void sample_backward(const ActiveSets& s, int64_t b, T up, const std::vector<int
   const T* q = p[size_t(L - 1)];
   const int64_t an = s.n(b, L - 1);
   // d/dG[a1, a1] = up · QᵀQ
-  scratch.resize(size_t(a1 * a1));
+  scratch.resize(size_t(a1 * a1 + kSlack));
   gemm(true, false, a1, a1, an, q, q, scratch.data());
-  for (auto& x : scratch) x *= up;
-  scatter_add(dg, f1, u1, a1, u1, a1, scratch.data());
+  for (int64_t i = 0; i < a1 * a1; ++i) scratch[size_t(i)] *= up;
+  scatter_add(dg, f1, u1, a1, u1, a1, s.bits(b, 0), scratch.data());
   // U = d/dP_k, from k = n down: d/dM_k = U P_{k−1}ᵀ (P_1 = I), then U ← M_kᵀ U.
-  u.resize(size_t(an * a1));
+  u.resize(size_t(an * a1 + kSlack));
   for (int64_t i = 0; i < an * a1; ++i) u[size_t(i)] = 2 * up * qg[i];
   for (int k = L - 1; k >= 1; --k) {
     const int64_t rk = s.n(b, k), ck = s.n(b, k - 1);
     if (k == 1) {
-      scatter_add(dw[1], fan_in[1], s.units(b, 1), rk, u1, a1, u.data());
+      scatter_add(dw[1], fan_in[1], s.units(b, 1), rk, u1, a1, s.bits(b, 0), u.data());
       break;
     }
-    scratch.resize(size_t(rk * ck));
+    scratch.resize(size_t(rk * ck + kSlack));
     gemm(false, true, rk, ck, a1, u.data(), p[size_t(k - 1)], scratch.data());
-    scatter_add(dw[size_t(k)], fan_in[size_t(k)], s.units(b, k), rk, s.units(b, k - 1), ck, scratch.data());
-    v.resize(size_t(ck * a1));
+    scatter_add(dw[size_t(k)], fan_in[size_t(k)], s.units(b, k), rk, s.units(b, k - 1), ck, s.bits(b, k - 1),
+                scratch.data());
+    v.resize(size_t(ck * a1 + kSlack));
     gemm(true, false, ck, a1, rk, m[size_t(k)], u.data(), v.data());
     std::swap(u, v);
   }
@@ -205,7 +280,7 @@ struct JacobianSqNorm : torch::autograd::Function<JacobianSqNorm> {
     for (int k = 0; k < L; ++k) masks.push_back(inputs[size_t(L + k)]);
     auto sets = std::make_shared<ActiveSets>(active_sets(masks));
     torch::Tensor out = torch::empty({sets->batch}, g.options());
-    torch::Tensor buffer = torch::empty({keep ? sets->buffer_size : 0}, g.options());
+    torch::Tensor buffer = torch::empty({keep ? sets->buffer_size + kSlack : 0}, g.options());
     AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "relu_mlp_jacobian_sq_norm", [&] {
       std::vector<const scalar_t*> wp;
       std::vector<int64_t> fan_in;
@@ -217,7 +292,7 @@ struct JacobianSqNorm : torch::autograd::Function<JacobianSqNorm> {
         if (keep) {
           buf = buffer.data_ptr<scalar_t>() + sets->buffer_at[size_t(b)];
         } else {
-          one.resize(size_t(sample_floats(*sets, b)));
+          one.resize(size_t(sample_floats(*sets, b) + kSlack));
           buf = one.data();
         }
         o[b] = sample_forward(*sets, b, wp, fan_in, wp[0], g.size(0), buf, scratch);

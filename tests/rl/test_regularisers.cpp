@@ -154,6 +154,7 @@ TEST(LipsNet, ActiveUnitJacobianNormMatchesTheDenseAutogradForm) {
                                 {{9, 8, 6}, torch::kFloat64, 1e-12},
                                 {{12, 10, 9, 7}, torch::kFloat64, 1e-12},
                                 {{11, 9, 8, 7, 6}, torch::kFloat64, 1e-12},
+                                {{20, 19, 17, 13}, torch::kFloat32, 1e-5},  // rows that are not whole 8-column steps
                                 {{640, 213, 213, 213}, torch::kFloat64, 1e-10},
                                 {{640, 213, 213, 213}, torch::kFloat32, 1e-5}};
   for (const Case& c : cases) {
