@@ -26,6 +26,7 @@
 #include "core/thread_pool.hpp"
 #include "rl/adam.hpp"
 #include "rl/gae.hpp"
+#include "rl/learner_shards.hpp"
 #include "rl/networks.hpp"
 #include "rl/regularisers.hpp"
 #include "rl/torch_util.hpp"
@@ -68,31 +69,6 @@ StateLayout layout_of(const PpoRun& run, int state_dim, int action_dim) {
 }
 
 void set_torch_threads() { use_blas_threads(1); }
-
-// A learner shard's part of a minibatch: rows of the actor's pass and rows of the critic's. The two
-// networks share nothing but the loss, so a shard may hold actor rows only, critic rows only, or some
-// of each; the parts are cut so that each shard has the same share of the work, with larger products
-// than halves of both (and, where a network lies on one shard, no gradients of it to add up).
-struct ShardRows {
-  int64_t actor_from = 0, actor_n = 0, critic_from = 0, critic_n = 0;
-};
-
-// `len` actor rows costing `actor_cost` each, then `len` critic rows costing 1, in `shards` contiguous
-// parts of equal cost. One shard: everything.
-std::vector<ShardRows> split_minibatch(int64_t len, int shards, double actor_cost) {
-  const double total = double(len) * (actor_cost + 1.0);
-  std::vector<int64_t> a(size_t(shards) + 1), c(size_t(shards) + 1);
-  for (int h = 0; h <= shards; ++h) {
-    const double cut = total * h / shards;
-    a[size_t(h)] = std::clamp<int64_t>(std::llround(cut / actor_cost), 0, len);
-    c[size_t(h)] = std::clamp<int64_t>(std::llround(cut - double(len) * actor_cost), 0, len);
-  }
-  a[size_t(shards)] = c[size_t(shards)] = len;
-  std::vector<ShardRows> out(static_cast<size_t>(shards));
-  for (int h = 0; h < shards; ++h)
-    out[size_t(h)] = {a[size_t(h)], a[size_t(h) + 1] - a[size_t(h)], c[size_t(h)], c[size_t(h) + 1] - c[size_t(h)]};
-  return out;
-}
 
 // A learner shard's loss (its terms weighted by its shares of the minibatch's actor and critic rows)
 // and its terms (unweighted means over its rows), for the logs.
@@ -693,9 +669,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
           total = shard_loss(ShardRows{0, len, 0, len});
           total.loss.backward();
         } else {
-          // Data-parallel parts: each thread its rows' forward and backward into its own gradients
-          // (torch::autograd::grad, no shared .grad), then the sum in shard order: the same
-          // arithmetic for the same shard count, whatever the threads' timing.
+          // Each thread its part's forward and backward into its own gradients (rl/learner_shards.hpp).
           const std::vector<ShardRows> split = split_minibatch(len, n_shards, actor_cost);
           std::vector<ShardLoss>& parts = shard_parts;
           parts.resize(static_cast<size_t>(n_shards));
@@ -713,28 +687,9 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
             for (auto& g : grads[size_t(h)])
               if (g.defined() && !g.is_contiguous()) g = g.contiguous();  // summed and stepped as flat arrays
           });
-          // Per parameter, the first shard's gradient that has one += the later ones', in place, each
-          // thread a part of every tensor; a network on one shard only has nothing to add.
-          std::vector<int> first(trainable.size(), -1);
-          for (size_t i = 0; i < trainable.size(); ++i)
-            for (int q = 0; q < n_shards && first[i] < 0; ++q)
-              if (grads[size_t(q)][i].defined()) first[i] = q;
-          learner_pool->parallel_for(n_shards, [&](int h) {
-            for (size_t i = 0; i < trainable.size(); ++i) {
-              if (first[i] < 0) continue;
-              torch::Tensor& g0 = grads[size_t(first[i])][i];
-              const size_t n = size_t(g0.numel()), lo = n * size_t(h) / size_t(n_shards),
-                           hi = n * size_t(h + 1) / size_t(n_shards);
-              float* out = g0.data_ptr<float>();
-              for (int q = first[i] + 1; q < n_shards; ++q) {
-                if (!grads[size_t(q)][i].defined()) continue;
-                const float* in = grads[size_t(q)][i].data_ptr<float>();
-                for (size_t e = lo; e < hi; ++e) out[e] += in[e];
-              }
-            }
-          });
+          const std::vector<torch::Tensor> summed = sum_shard_gradients(grads, *learner_pool);
           for (size_t i = 0; i < trainable.size(); ++i)  // undefined where no shard used it: Adam skips it
-            trainable[i].mutable_grad() = first[i] < 0 ? torch::Tensor() : grads[size_t(first[i])][i];
+            trainable[i].mutable_grad() = summed[i];
           for (const ShardLoss& q : parts) {  // the minibatch's means, from its shards'
             if (q.clip.defined()) {
               loss_sums[0] += q.actor_weight * q.clip.item<double>();
