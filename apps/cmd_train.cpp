@@ -23,7 +23,7 @@ void add_train_commands(CLI::App& app) {
   };
   auto o = std::make_shared<TrainOptions>();
   auto* cmd = app.add_subcommand("train", "train a policy (PPO with SAPPS, CAPS or LipsNet) from a training config");
-  cmd->add_option("--config", o->config, "training preset (e.g. ao/v50/sapps -> configs/ao/v50/sapps.toml) or a .toml file")
+  cmd->add_option("--config", o->config, "training preset (e.g. ao/v50/sapps: configs/ao/v50/experiment.toml with the sapps method) or a .toml file")
       ->capture_default_str();
   cmd->add_option("--set", o->sets, "override a key: section.name=value (repeatable)");
   cmd->add_option("--seed", o->seed, "seed of the run (networks, envs, sampling)")->capture_default_str();

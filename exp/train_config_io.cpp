@@ -168,18 +168,38 @@ std::string preset_list(const std::vector<std::string>& presets) {
   return list.empty() ? "(none)" : list;
 }
 
+// An experiment folder (configs/ao/v50/) holds one experiment.toml for all its methods: the preset
+// <folder>/<method> is that file with the method's regulariser.kind.
+constexpr const char* kExperimentFile = "experiment.toml";
+const std::vector<std::pair<std::string, std::string>>& experiment_methods() {
+  static const std::vector<std::pair<std::string, std::string>> methods{
+      {"ppo", "none"}, {"sapps", "sapps"}, {"caps", "caps"}, {"lipsnet_g", "lipsnet_g"}, {"lipsnet_l", "lipsnet_l"}};
+  return methods;
+}
+
+// A preset resolved: its file and the assignment its name implies (an experiment's method), if any.
+struct ResolvedPreset {
+  std::string file;
+  std::string implied;  // "regulariser.kind=..." or ""
+};
+
 // Preset name → file; a name ending in ".toml" is a path.
-std::string resolve_file(const std::string& name_or_file, const std::string& config_dir) {
+ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& config_dir) {
+  namespace fs = std::filesystem;
   if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
-    if (!std::filesystem::is_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
-    return name_or_file;
+    if (!fs::is_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
+    return {name_or_file, ""};
   }
-  const std::string file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
-  if (!std::filesystem::is_regular_file(file))
-    throw ConfigError(name_or_file, "unknown training preset; available presets: " +
-                                        preset_list(train_config_presets(config_dir)) + " (the .toml files under " +
-                                        config_dir + "/*/)");
-  return file;
+  const std::string file = (fs::path(config_dir) / (name_or_file + ".toml")).string();
+  if (fs::is_regular_file(file) && fs::path(file).filename() != kExperimentFile) return {file, ""};
+  const fs::path name(name_or_file);
+  const fs::path experiment = fs::path(config_dir) / name.parent_path() / kExperimentFile;
+  if (name.has_parent_path() && fs::is_regular_file(experiment))
+    for (const auto& [method, kind] : experiment_methods())
+      if (name.filename() == method) return {experiment.string(), "regulariser.kind=" + kind};
+  throw ConfigError(name_or_file, "unknown training preset; available presets: " +
+                                      preset_list(train_config_presets(config_dir)) + " (the .toml files under " +
+                                      config_dir + "/*/, and each experiment.toml's methods)");
 }
 
 // The same rule as load_ao_config: a name without '/' and not ending in ".toml" is a preset of config_dir.
@@ -210,8 +230,12 @@ std::vector<std::string> train_config_presets(const std::string& config_dir) {
        it.increment(ec)) {
     if (!it->is_regular_file(ec) || it->path().extension() != ".toml") continue;
     const fs::path rel = it->path().lexically_relative(config_dir);
-    if (rel.has_parent_path() && has_train_section(it->path().string()))
+    if (!rel.has_parent_path() || !has_train_section(it->path().string())) continue;
+    if (rel.filename() == kExperimentFile) {
+      for (const auto& m : experiment_methods()) names.push_back((rel.parent_path() / m.first).generic_string());
+    } else {
       names.push_back((rel.parent_path() / rel.stem()).generic_string());
+    }
   }
   std::sort(names.begin(), names.end());
   return names;
@@ -221,14 +245,19 @@ std::vector<std::string> train_config_keys() { return own_registry().names(); }
 
 TrainConfig load_train_config(const std::string& name_or_file, const std::vector<std::string>& overrides,
                               const std::string& config_dir) {
-  const std::string file = name_or_file.empty() ? "" : resolve_file(name_or_file, config_dir);
+  const ResolvedPreset preset = name_or_file.empty() ? ResolvedPreset{} : resolve_file(name_or_file, config_dir);
+  const std::string& file = preset.file;
+  // The name's implied assignment (an experiment's method) comes before the caller's overrides.
+  std::vector<std::string> all;
+  if (!preset.implied.empty()) all.push_back(preset.implied);
+  all.insert(all.end(), overrides.begin(), overrides.end());
 
   // The env first: the AO preset (from the last env.preset override, else the file) or the MuJoCo
   // task's v4 defaults; the file's env keys and the overrides apply on top of it. The scratch pass
   // also checks every key of the file.
   TrainConfig scratch;
   if (!file.empty()) file_registry().apply_file(scratch, file);
-  for (const std::string& o : overrides) {
+  for (const std::string& o : all) {
     const std::string key = config_detail::split_assignment(o, " (in override '" + o + "')").first;
     if (key == "env.preset" || key == "env.kind" || key == "mujoco.task") apply_train_override(scratch, o);
   }
@@ -240,7 +269,7 @@ TrainConfig load_train_config(const std::string& name_or_file, const std::vector
     c.mujoco = mujoco_defaults(scratch.mujoco.task);
   }
   if (!file.empty()) file_registry().apply_file(c, file);
-  for (const std::string& o : overrides) apply_train_override(c, o);
+  for (const std::string& o : all) apply_train_override(c, o);
   const std::string tools = (std::filesystem::path(config_dir) / ".." / "tools").lexically_normal().string();
   for (size_t at; (at = c.plant.command.find("{tools}")) != std::string::npos;) c.plant.command.replace(at, 7, tools);
   validate_train_config(c);
@@ -313,7 +342,9 @@ std::string train_config_reference_markdown() {
          "<!-- Generated by sapps::train_config_reference_markdown() from the registry in exp/train_config_io.cpp.\n"
          "     Do not edit by hand: run `SAPPS_REGENERATE_DOCS=1 <build>/tests/test_exp` to rewrite it. -->\n\n"
          "A training configuration is a preset of `configs/` named by its path without `.toml` "
-         "(`ao/v50/sapps` is `configs/ao/v50/sapps.toml`) or any `.toml` file, followed by overrides "
+         "(`mujoco/walker2d/sapps` is `configs/mujoco/walker2d/sapps.toml`; in an experiment folder with one "
+         "`experiment.toml` for every method, `ao/v50/sapps` is `configs/ao/v50/experiment.toml` with "
+         "`regulariser.kind = sapps`, and `ppo` stands for `none`) or any `.toml` file, followed by overrides "
          "`section.name=value` applied in order. Besides the sections below, a file may hold any section of the "
          "AO environment (`[sim]`, `[atmosphere]`, `[dm]`, ...: `docs/config.md`), and an override may name any "
          "AO key (`atmosphere.velocity=500`). With `env.kind = mujoco` the env is a MuJoCo task instead: the file's "

@@ -15,9 +15,10 @@
 namespace sapps {
 
 // Loads a training configuration:
-//  - name_or_file: a preset name relative to config_dir without ".toml" ("ao/v50/sapps" →
-//    config_dir/ao/v50/sapps.toml), or a path to a .toml file (anything ending in ".toml"), or "" for
-//    the struct defaults;
+//  - name_or_file: a preset name relative to config_dir without ".toml" ("mujoco/walker2d/sapps" →
+//    config_dir/mujoco/walker2d/sapps.toml; "ao/v50/sapps" → config_dir/ao/v50/experiment.toml, the
+//    experiment of every method, with regulariser.kind=sapps applied first), or a path to a .toml file
+//    (anything ending in ".toml"), or "" for the struct defaults;
 //  - env.preset is taken from the last "env.preset=..." override, else from the file, else the default,
 //    and the AO config is loaded from that preset (load_ao_config(preset, {}, config_dir));
 //  - then every other key of the file is applied (TrainConfig keys and AO keys);

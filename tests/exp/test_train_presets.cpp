@@ -161,14 +161,24 @@ TEST(TrainPresets, QuadcopterPresetsAreTable45) {
   EXPECT_EQ(toml.find("[atmosphere]"), std::string::npos);
 }
 
-// Within a folder the files differ only in regulariser.kind, so switching it by --set keeps the case's values.
-TEST(TrainPresets, FilesOfAFolderDifferOnlyInTheRegulariser) {
+// An experiment folder has one experiment.toml; its methods are that file with their regulariser.kind
+// (ppo: none), so switching it by --set keeps the case's values, and the file itself is plain PPO.
+TEST(TrainPresets, AnExperimentsMethodsAreItsFileWithTheirRegulariser) {
   for (const char* folder : {"v5", "v50", "v500", "quasi_static_dr0_2", "quasi_static_dr0_5"}) {
     const std::string base = std::string("ao/") + folder + "/";
+    EXPECT_FALSE(std::filesystem::exists(kConfigDir + "/" + base + "ppo.toml")) << "one file per experiment";
     const std::string ppo = train_config_to_toml(load(base + "ppo"));
-    for (const char* name : {"sapps", "caps", "lipsnet_g", "lipsnet_l"})
+    EXPECT_EQ(load(base + "ppo").regulariser.kind, "none");
+    EXPECT_EQ(train_config_to_toml(load_train_config(kConfigDir + "/" + base + "experiment.toml", {}, kConfigDir)), ppo);
+    for (const char* name : {"sapps", "caps", "lipsnet_g", "lipsnet_l"}) {
+      EXPECT_EQ(load(base + name).regulariser.kind, name) << base << name;
       EXPECT_EQ(train_config_to_toml(load(base + name, {"regulariser.kind=none"})), ppo) << base << name;
+    }
   }
+  // The name's method comes before the caller's overrides, and "experiment" is not a method.
+  EXPECT_EQ(load("ao/v50/sapps", {"regulariser.kind=caps"}).regulariser.kind, "caps");
+  EXPECT_THROW(load("ao/v50/experiment"), ConfigError);
+  EXPECT_THROW(load("ao/v50/td3"), ConfigError);
 }
 
 TEST(TrainPresets, V50SappsHasTheSpecValues) {
@@ -301,7 +311,7 @@ TEST(TrainPresets, MandatoryKeysExist) {
 
 TEST(TrainPresets, EmptyNameIsTheDefaultsAndAPathIsAFile) {
   EXPECT_EQ(train_config_to_toml(load("")), train_config_to_toml(TrainConfig{}));
-  const TrainConfig by_path = load_train_config(kConfigDir + "/ao/v5/ppo.toml", {}, kConfigDir);
+  const TrainConfig by_path = load_train_config(kConfigDir + "/ao/v5/experiment.toml", {}, kConfigDir);
   EXPECT_EQ(by_path.ao.atmosphere.velocity, 5.0);
   // A partial file keeps the defaults, and the AO env of its preset, for what it leaves out.
   const TrainConfig partial = load(write_temp("[env]\npreset = \"physical\"\n[ppo]\nlr = 3e-4\n[atmosphere]\nr0 = 0.2\n"));
