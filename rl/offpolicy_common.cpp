@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "rl/epoch_log.hpp"
 #include "rl/regularisers.hpp"
 
 namespace sapps {
@@ -26,10 +27,6 @@ torch::Tensor activate(const torch::Tensor& x, const std::string& activation) {
 
 torch::Tensor row_tensor(const std::vector<double>& v) {
   return torch::tensor(v, torch::kFloat64).to(torch::kFloat32).reshape({1, int64_t(v.size())});
-}
-
-torch::Tensor float_tensor(const std::vector<float>& v, int64_t rows, int64_t cols) {
-  return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32).clone();
 }
 
 }  // namespace
@@ -208,7 +205,7 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
 
   int64_t steps = 0, vector_steps = 0;
   int epoch = 0;
-  std::vector<double> episode_return(N, 0.0), finished_returns;
+  std::vector<double> episode_return(N, 0.0);
   LossLog log;
   TrainSummary summary;
   const std::string ckpt_path = run.out_dir.empty() ? "" : run.out_dir + "/checkpoint.pt";
@@ -221,35 +218,19 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
     out.write("algo", bytes_tensor(algo));
     out.write("steps", torch::tensor({steps}, torch::kInt64));
     out.write("epoch", torch::tensor({int64_t(epoch)}, torch::kInt64));
-    out.write("config", bytes_tensor(run.config_toml));
-    out.write("layout", torch::tensor({int64_t(S), int64_t(A)}, torch::kInt64));
-    std::ostringstream os;
-    out.save_to(os);
-    write_file_atomically(ckpt_path, os.str());
+    finish_checkpoint(out, ckpt_path, run.config_toml, S, A);
   };
 
-  const auto run_start = Clock::now();
+  EpochLog epoch_log;  // also this epoch's finished training episodes
   auto end_epoch = [&](bool evaluate_now) {
-    nlohmann::json rec;
-    rec["epoch"] = epoch;
-    rec["steps"] = steps;
-    rec["train_return"] = finished_returns.empty()
-                              ? nlohmann::json(nullptr)
-                              : nlohmann::json(std::accumulate(finished_returns.begin(), finished_returns.end(), 0.0) /
-                                               double(finished_returns.size()));
-    finished_returns.clear();
+    nlohmann::json rec = epoch_log.begin(epoch, steps);
     for (const auto& [key, sum] : log.sums) rec[key] = sum.first / double(sum.second);
     log.sums.clear();
     if (evaluate_now && evaluate) {
       summary.last_eval = evaluate(agent);
-      rec["test_coupling_mean"] = summary.last_eval.coupling_mean;
-      rec["test_return"] = summary.last_eval.return_mean;
-      rec["test_action_fluctuation"] = summary.last_eval.action_fluctuation;
-      rec["test_sm"] = summary.last_eval.smoothness_sm;
+      EpochLog::add_test(rec, summary.last_eval);
     }
-    const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
-    rec["wall_s"] = wall;
-    rec["steps_per_s"] = wall > 0 ? double(steps) / wall : 0.0;
+    epoch_log.finish(rec, steps);
     if (on_epoch) on_epoch(rec);
   };
 
@@ -270,7 +251,7 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
     for (int i = 0; i < N; ++i) {
       episode_return[i] += vs.rewards[i];
       if (vs.terminated[i] || vs.truncated[i]) {
-        finished_returns.push_back(episode_return[i]);
+        epoch_log.episode_ended(episode_return[i]);
         episode_return[i] = 0;
         agent.episode_ended(i);
       }
@@ -296,8 +277,7 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
       if (epoch % run.checkpoint_every_epochs == 0 || last) save_checkpoint();
     }
     if (progress) {
-      const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
-      progress(steps, run.total_steps, wall > 0 ? double(steps) / wall : 0.0);
+      progress(steps, run.total_steps, epoch_log.steps_per_s(steps));
     }
   }
   if (run.total_steps <= 0) save_checkpoint();  // the untrained networks

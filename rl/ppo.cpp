@@ -25,6 +25,7 @@
 #include "core/rng.hpp"
 #include "core/thread_pool.hpp"
 #include "rl/adam.hpp"
+#include "rl/epoch_log.hpp"
 #include "rl/gae.hpp"
 #include "rl/learner_shards.hpp"
 #include "rl/networks.hpp"
@@ -38,14 +39,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kLog2Pi = 1.8378770664093453;
-
-torch::Tensor to_tensor(const std::vector<float>& v, int64_t rows, int64_t cols) {
-  return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32).clone();
-}
-
-torch::Tensor to_tensor(const std::vector<double>& v, int64_t rows, int64_t cols) {
-  return torch::from_blob(const_cast<double*>(v.data()), {rows, cols}, torch::kFloat64).to(torch::kFloat32);
-}
 
 // Σ over action dimensions of log N(a; μ, σ²) (the reference's Independent(Normal, 1)).
 torch::Tensor log_prob(const torch::Tensor& a, const torch::Tensor& mu, const torch::Tensor& log_std) {
@@ -230,7 +223,7 @@ class ModelPolicy : public PolicyView {
   void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
     c10::InferenceMode guard;
     const int64_t sd = int64_t(states.size()) / n;
-    const torch::Tensor mu = model_->mean(to_tensor(states, n, sd)).to(torch::kFloat64).contiguous();
+    const torch::Tensor mu = model_->mean(float_tensor(states, n, sd)).to(torch::kFloat64).contiguous();
     actions.assign(mu.data_ptr<double>(), mu.data_ptr<double>() + mu.numel());
   }
   ActorCritic& model() { return model_; }
@@ -324,7 +317,6 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   int64_t steps = 0, updates = 0;
   int epoch = 0;
   std::vector<double> episode_return(N, 0.0);
-  std::vector<double> finished_returns;  // this epoch's completed training episodes
   TrainSummary summary;
 
   const std::string ckpt_path = run.out_dir.empty() ? "" : run.out_dir + "/checkpoint.pt";
@@ -398,29 +390,18 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     out.write("rng", rng_tensor(rng));
     out.write("episode_return", f64s(episode_return));
     out.write("obs", f64s(obs));
-    out.write("config", bytes_tensor(run.config_toml));
-    out.write("layout", torch::tensor({int64_t(S), int64_t(A)}, torch::kInt64));
-    std::ostringstream os;
-    out.save_to(os);
-    write_file_atomically(ckpt_path, os.str());
+    finish_checkpoint(out, ckpt_path, run.config_toml, S, A);
   };
 
   nlohmann::json losses;  // this epoch's mean losses
   double loss_sums[5] = {0, 0, 0, 0, 0};
   int64_t loss_count = 0;
   double fluctuation_sum = 0;  // the reference's per-minibatch action fluctuation, summed over the epoch
-  const auto run_start = Clock::now();
   const int64_t steps_at_start = steps;
+  EpochLog epoch_log(steps_at_start);  // also this epoch's finished training episodes
 
   auto end_epoch = [&](bool evaluate_now) {
-    nlohmann::json rec;
-    rec["epoch"] = epoch;
-    rec["steps"] = steps;
-    rec["train_return"] = finished_returns.empty()
-                              ? nlohmann::json(nullptr)
-                              : nlohmann::json(std::accumulate(finished_returns.begin(), finished_returns.end(), 0.0) /
-                                               double(finished_returns.size()));
-    finished_returns.clear();
+    nlohmann::json rec = epoch_log.begin(epoch, steps);
     if (loss_count > 0) {
       rec["loss_clip"] = loss_sums[0] / double(loss_count);
       rec["loss_vf"] = loss_sums[1] / double(loss_count);
@@ -433,10 +414,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     loss_count = 0, fluctuation_sum = 0;
     if (evaluate_now && evaluate) {
       summary.last_eval = evaluate(policy);
-      rec["test_coupling_mean"] = summary.last_eval.coupling_mean;
-      rec["test_return"] = summary.last_eval.return_mean;
-      rec["test_action_fluctuation"] = summary.last_eval.action_fluctuation;
-      rec["test_sm"] = summary.last_eval.smoothness_sm;
+      EpochLog::add_test(rec, summary.last_eval);
       if (run.reset_after_eval) {
         // The test episodes flew the training envs' plant: the interrupted training episodes are
         // dropped (the last collected row bootstraps, as at any collect boundary) and start afresh.
@@ -444,9 +422,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         std::fill(episode_return.begin(), episode_return.end(), 0.0);
       }
     }
-    const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
-    rec["wall_s"] = wall;
-    rec["steps_per_s"] = wall > 0 ? double(steps - steps_at_start) / wall : 0.0;
+    epoch_log.finish(rec, steps);
     if (on_epoch) on_epoch(rec);
   };
 
@@ -465,7 +441,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       torch::Tensor mu_t;
       {
         c10::InferenceMode guard;
-        mu_t = model->mean(to_tensor(obs, N, S)).contiguous();
+        mu_t = model->mean(float_tensor(obs, N, S)).contiguous();
       }
       const float* mu = mu_t.data_ptr<float>();
       const std::vector<double> sigma = read_f64s(model->std().detach());
@@ -490,7 +466,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
         trunc_buf[idx] = vs.truncated[i];
         episode_return[i] += vs.rewards[i];
         if (ended) {
-          finished_returns.push_back(episode_return[i]);
+          epoch_log.episode_ended(episode_return[i]);
           episode_return[i] = 0;
         }
       }
@@ -499,8 +475,8 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     steps += B;
     use_blas_threads(n_shards > 1 ? 1 : run.learner_threads);
 
-    const torch::Tensor states = to_tensor(s_buf, B, S), next_states = to_tensor(s2_buf, B, S);
-    const torch::Tensor actions = to_tensor(a_buf, B, A);
+    const torch::Tensor states = float_tensor(s_buf, B, S), next_states = float_tensor(s2_buf, B, S);
+    const torch::Tensor actions = float_tensor(a_buf, B, A);
 
     // ---- returns and advantages (GAE per env, with return normalisation) ----
     torch::Tensor v_old, returns_t, adv_t;
@@ -742,8 +718,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
       if (epoch % run.checkpoint_every_epochs == 0 || last) save_checkpoint();
     }
     if (progress) {
-      const double wall = std::chrono::duration<double>(Clock::now() - run_start).count();
-      progress(steps, int64_t(collects_total) * B, wall > 0 ? double(steps - steps_at_start) / wall : 0.0);
+      progress(steps, int64_t(collects_total) * B, epoch_log.steps_per_s(steps));
     }
   }
   summary.steps = steps;

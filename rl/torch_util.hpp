@@ -1,13 +1,16 @@
 #pragma once
 // Small LibTorch helpers shared by the algorithms (rl/ppo.cpp, rl/offpolicy_common.cpp): the thread
-// set-up, and bytes in and out of checkpoint archives. Included by rl/*.cpp only.
+// set-up, tensors from buffers, and bytes in and out of checkpoint archives. Included by rl/*.cpp only.
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <sstream>
 #include <string>
+#include <vector>
 
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/zip_verify.hpp"
 
@@ -54,6 +57,25 @@ inline torch::Tensor bytes_tensor(const std::string& s) {
 inline std::string read_bytes(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous();
   return std::string(reinterpret_cast<const char*>(c.data_ptr<uint8_t>()), size_t(c.numel()));
+}
+
+// A rows × cols float32 tensor of its own, copied from a row-major buffer (float32, or float64 converted).
+inline torch::Tensor float_tensor(const std::vector<float>& v, int64_t rows, int64_t cols) {
+  return torch::from_blob(const_cast<float*>(v.data()), {rows, cols}, torch::kFloat32).clone();
+}
+inline torch::Tensor float_tensor(const std::vector<double>& v, int64_t rows, int64_t cols) {
+  return torch::from_blob(const_cast<double*>(v.data()), {rows, cols}, torch::kFloat64).to(torch::kFloat32);
+}
+
+// Ends a checkpoint every algorithm writes: the run's configuration and state/action sizes, then the
+// archive written atomically to `path` (a crash leaves the previous checkpoint whole).
+inline void finish_checkpoint(torch::serialize::OutputArchive& out, const std::string& path, const std::string& config_toml,
+                              int64_t state_dim, int64_t action_dim) {
+  out.write("config", bytes_tensor(config_toml));
+  out.write("layout", torch::tensor({state_dim, action_dim}, torch::kInt64));
+  std::ostringstream os;
+  out.save_to(os);
+  write_file_atomically(path, os.str());
 }
 
 }  // namespace sapps
