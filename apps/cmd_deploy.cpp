@@ -72,7 +72,7 @@ void add_deploy_commands(CLI::App& app) {
   auto* ex = app.add_subcommand("export", "write a checkpoint's actor as a .sapps policy (docs/policy-format.md)");
   ex->add_option("--checkpoint", e->checkpoint, "checkpoint.pt of a PPO run")->required();
   ex->add_option("--out", e->out, "the policy file to write")->required();
-  ex->add_option("--weights", e->weights, "f32, or f16: weight matrices as float16 (half the bytes, float32 sums), or f16_out32: the same with the output layer float32")
+  ex->add_option("--weights", e->weights, "f32, or f16: weight matrices as float16 (half the bytes, float32 sums)")
       ->capture_default_str();
   ex->callback([e] { print_json(export_checkpoint(e->checkpoint, e->out, config_dir(), e->weights)); });
 

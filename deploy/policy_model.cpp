@@ -350,8 +350,8 @@ PolicyModel read_policy_file(const std::string& path) {
   return parse_policy(bytes.data(), bytes.size(), path);
 }
 
-void store_weights_as_f16(PolicyModel& m, size_t keep_last_f32) {
-  for (size_t i = 0; i + keep_last_f32 < m.layers.size(); ++i) {
+void store_weights_as_f16(PolicyModel& m) {
+  for (size_t i = 0; i < m.layers.size(); ++i) {
     DenseLayer& l = m.layers[i];
     for (size_t k = 0; k < l.weight.size(); ++k) {
       const double h = round_to_float16(double(l.weight[k]));

@@ -65,10 +65,9 @@ struct PolicyModel {
 void validate_policy(const PolicyModel& m, const std::string& name);
 
 // Rounds every weight matrix to binary16 (nearest, ties to even) and marks it f16; biases, offsets
-// and scales stay float32, and so do the last `keep_last_f32` layers (the output layer is a tiny share
-// of the bytes, and its rounding reaches the action undamped). Throws PolicyFileError naming the
-// layer if a weight is beyond binary16's range (|w| > 65504).
-void store_weights_as_f16(PolicyModel& m, size_t keep_last_f32 = 0);
+// and scales stay float32. Throws PolicyFileError naming the layer if a weight is beyond binary16's
+// range (|w| > 65504).
+void store_weights_as_f16(PolicyModel& m);
 
 std::string serialise_policy(const PolicyModel& m);
 // Parses and validates a whole file's bytes.

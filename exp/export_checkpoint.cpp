@@ -11,8 +11,7 @@ namespace sapps {
 
 nlohmann::json export_checkpoint(const std::string& checkpoint, const std::string& out, const std::string& config_dir,
                                  const std::string& weights) {
-  if (weights != "f32" && weights != "f16" && weights != "f16_out32")
-    throw ConfigError("--weights", "must be f32, f16 or f16_out32, not '" + weights + "'");
+  if (weights != "f32" && weights != "f16") throw ConfigError("--weights", "must be f32 or f16, not '" + weights + "'");
   const TrainConfig c = checkpoint_config(checkpoint, config_dir);
   if (c.train.algorithm != "ppo")
     throw InputError(checkpoint + ": only PPO actors can be exported so far (train.algorithm = " + c.train.algorithm + ")");
@@ -22,7 +21,6 @@ nlohmann::json export_checkpoint(const std::string& checkpoint, const std::strin
   PolicyModel m = export_ppo_policy(checkpoint, probe->observation_space().size(), a.size(), make_ppo_run(c, 0),
                                           a.low, a.high, "sapps export of " + checkpoint);
   if (weights == "f16") store_weights_as_f16(m);
-  if (weights == "f16_out32") store_weights_as_f16(m, 1);
   write_policy_file(out, m);
   int64_t macs = 0, weight_bytes = 0;
   for (const DenseLayer& l : m.layers)

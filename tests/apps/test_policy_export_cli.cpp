@@ -62,23 +62,6 @@ TEST(PolicyExportCli, Float16ExportActsAsTheFloat32One) {
   EXPECT_FALSE(alone.last.contains("action_error_max"));
 }
 
-// f16_out32: every weight matrix but the output layer's as binary16.
-TEST(PolicyExportCli, Float16WithAFloat32OutputLayer) {
-  const std::string d = dir_of(checkpoint());
-  const auto f32 = run_cli("export --checkpoint " + checkpoint() + " --out " + d + "/a32.sapps");
-  const auto f16 = run_cli("export --checkpoint " + checkpoint() + " --out " + d + "/a16.sapps --weights f16");
-  const auto mixed = run_cli("export --checkpoint " + checkpoint() + " --out " + d + "/mixed.sapps --weights f16_out32");
-  ASSERT_EQ(mixed.code, 0) << mixed.out;
-  EXPECT_EQ(mixed.last["weights"], "f16_out32");
-  // The tiny run's actor: H = 16 → combiner width 10, 9 actions: the output layer has 90 weights.
-  EXPECT_EQ(mixed.last["weight_bytes"].get<int64_t>(), f16.last["weight_bytes"].get<int64_t>() + 2 * 10 * 9);
-  EXPECT_LT(mixed.last["weight_bytes"].get<int64_t>(), f32.last["weight_bytes"].get<int64_t>());
-  const auto cmp = run_cli("eval-policy --policy " + d + "/mixed.sapps --reference " + d +
-                           "/a32.sapps --config ao/v50/sapps --episodes 2 --seed 1");
-  ASSERT_EQ(cmp.code, 0) << cmp.out;
-  EXPECT_LE(cmp.last["action_error_max"].get<double>(), 1e-3);
-}
-
 TEST(PolicyExportCli, BadWeightsAndAnotherEnvAreRefused) {
   const std::string d = dir_of(checkpoint());
   const auto bad = run_cli("export --checkpoint " + checkpoint() + " --out " + d + "/bf16.sapps --weights bf16");
