@@ -1,7 +1,9 @@
 #pragma once
-// One env from a preset name, the way `sapps bench env`, `sapps env rollout` and the Python module
-// read it: "mujoco/<task>" is a MuJoCo task, "quadcopter/<name>" the hover task, anything else an AO
-// preset (thesis, physical, or a .toml file). Overrides are "section.name=value".
+// One env from an env preset name, the way `sapps env` and the Python module read it (training runs
+// build theirs in exp/train_envs.cpp from a training config): "mujoco/<task>" is a MuJoCo task,
+// "quadcopter/<name>" the hover task, anything else an AO preset (thesis, physical, or a .toml file).
+// Overrides are "section.name=value"; `index` is the env's place in a vector env (its random stream).
+// Each call builds its own model (AoSystem, MuJoCo model): not for many envs of one vector env.
 #include <cstdint>
 #include <memory>
 #include <string>

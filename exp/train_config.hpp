@@ -1,7 +1,8 @@
 #pragma once
-// Everything a training run reads: the env (an AO preset plus its keys, or a MuJoCo task), the networks, PPO and the
-// smoothness terms, run length and threads, evaluation. Plain data; exp/train_config_io.hpp loads
-// it from TOML (configs/ao/...) with `--set` overrides and range checks.
+// Everything a training run reads: the env (an AO preset plus its keys, a MuJoCo task, the quadcopter
+// hover task, or an external plant), the networks, PPO or the off-policy algorithms and the smoothness
+// terms, run length and threads, evaluation. Plain data; exp/train_config_io.hpp loads it from TOML
+// (the presets of configs/) with `--set` overrides and range checks.
 #include <cstdint>
 #include <string>
 

@@ -1,9 +1,10 @@
 #pragma once
-// A training run of the AO env from a TrainConfig: the training envs (one shared optical system,
-// frame-stacked), the test envs (seeded apart from training, the same screens at every
-// evaluation), per-epoch logs (CSV and JSONL in the output folder, trimmed back to the checkpoint on
-// --resume), and the final summary JSON. Also evaluation of a saved checkpoint, and the classical
-// controllers on the same test screens.
+// A training run from a TrainConfig, for every env kind (AO, MuJoCo, quadcopter, plant) and algorithm
+// (PPO, SAC, DDPG, TD3): the training envs (for AO one shared optical system, frame-stacked), the
+// test envs (seeded eval.seed_offset apart from training, 0 meaning the training envs' own screens;
+// the same episodes at every evaluation), per-epoch logs (CSV and JSONL in the output folder, trimmed
+// back to the checkpoint on --resume), and the final summary JSON. Also evaluation of a saved
+// checkpoint, and the classical controllers on the same test screens.
 #include <cstdint>
 #include <iosfwd>
 #include <string>
