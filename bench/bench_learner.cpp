@@ -15,7 +15,7 @@
 //
 // FLOP count (analytic; one multiply-add = 2 FLOP; backward = 2 × forward, i.e. 4·MACs, the usual
 // convention; the first layers need no input gradient, so the exact backward is ~5 % lower):
-//   trunk MACs per sample (spec §4.2, H = 320, stack 7, 25 obs + 9 actions per frame):
+//   trunk MACs per sample (R§4.2, H = 320, stack 7, 25 obs + 9 actions per frame):
 //     obs head    175·320 + 320·320                = 158 400
 //     action head  63·320 + 320·320                = 122 560
 //     combiner    640·213 + 213·213 + 213·213      = 227 058

@@ -20,7 +20,7 @@ struct Fixture {
   Grid grid;
   std::vector<double> aperture;
   ShackHartmannSensor sensor;
-  std::vector<std::vector<double>> modes;  // ptp-normalised Noll 1..10 (spec §5.1)
+  std::vector<std::vector<double>> modes;  // ptp-normalised Noll 1..10 (A§5.1)
   std::vector<double> phase;               // an aberration of a few radians
   explicit Fixture(int n)
       : grid(Grid::symmetric(n, 0.5)), aperture(circular_aperture(grid, 0.5)), sensor(grid, aperture), modes(zernike_basis(grid, 10, 0.5)) {
@@ -97,7 +97,7 @@ void BM_Calibrate(benchmark::State& state) {
 }
 BENCHMARK(BM_Calibrate)->Arg(240)->Arg(128)->Unit(benchmark::kMillisecond);
 
-// The SH part of one env step (spec §10.4) on the fast path: 10 × (packed phase = frozen
+// The SH part of one env step (A§10.4) on the fast path: 10 × (packed phase = frozen
 // atmosphere + DM modes · 2k·a, in float; noisy measure; a ← 0.99 a − 0.3 R s).
 void BM_EnvStepLoopPackedFloat(benchmark::State& state) {
   const Fixture& f = fixture(int(state.range(0)));

@@ -1,6 +1,6 @@
 #pragma once
 // Coupling statistics of a controller over independent static screens (the reference's 200-screen
-// study, spec §15.3): each screen is frozen, the controller starts from a flat mirror and iterates,
+// study, A§15.3): each screen is frozen, the controller starts from a flat mirror and iterates,
 // then the coupling is measured.
 #include <string>
 #include <vector>

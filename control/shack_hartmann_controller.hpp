@@ -1,5 +1,5 @@
 #pragma once
-// The Shack-Hartmann integrator baseline (spec §10.4): on the atmosphere of the previous step, run
+// The Shack-Hartmann integrator baseline (A§10.4): on the atmosphere of the previous step, run
 // `iterations` loop iterations a ← (1 − leakage)·a − gain·R·s, with s the slopes of the sensor
 // looking through the SH mirror, then set the env's mirror to a. The reference's 2x interaction
 // matrix (calibration = "reference") makes its effective gain half the nominal one.

@@ -27,7 +27,7 @@ enum class Activation : uint32_t { none = 0, relu = 1, tanh = 2 };
 // Which part of the actor a layer belongs to. mlp: trunk, mean. ao: obs_head, act_head, combiner,
 // (LipsNet-L: k_net, k_out), mean.
 enum class LayerGroup : uint32_t { trunk = 1, obs_head = 2, act_head = 3, combiner = 4, mean = 5, k_net = 6, k_out = 7 };
-// LipsNet (spec §3) on an ao actor's combiner f: y = tanh(K·f(x)/(‖∂f/∂x‖_F + eps)).
+// LipsNet (R§3) on an ao actor's combiner f: y = tanh(K·f(x)/(‖∂f/∂x‖_F + eps)).
 // global: K a constant (LipsNet-G, softplus already applied); local: K = softplus(k_out(k_net(x)))
 // (LipsNet-L), both reading the combiner's input x.
 enum class LipsNetKind : uint32_t { none = 0, global = 1, local = 2 };

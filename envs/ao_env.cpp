@@ -115,7 +115,7 @@ class AoEnvImpl final : public AoEnv {
       time_ = 0;
       if (c.atmosphere.enabled) draw_screen();
     } else if (c.atmosphere.enabled && (c.atmosphere.mode == "semi_dynamic" || !has_screen_)) {
-      draw_screen();  // a new screen each episode (the reference repeats one: spec §12 item 10)
+      draw_screen();  // a new screen each episode (the reference repeats one: A§12 item 10)
     }
     // A seeded reset starts the env afresh (Gymnasium's contract: the same seed, the same episode),
     // so it flattens the mirror too; an unseeded one keeps the last shape unless the config says not.

@@ -1,5 +1,5 @@
 #pragma once
-// The reference's observation-and-action stacking wrapper (spec §11): keeps the last `stack`
+// The reference's observation-and-action stacking wrapper (A§11): keeps the last `stack`
 // observations and the actions that produced them, oldest first, newest last. At reset both stacks
 // are zeroed and the last row gets the reset observation with a zero action. The observation it
 // returns is [obs stack (stack x obs_dim) flattened, action stack (stack x act_dim) flattened].

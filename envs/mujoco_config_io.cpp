@@ -97,7 +97,7 @@ std::string mujoco_config_reference_markdown() {
          "A MuJoCo env configuration is a preset (`mujoco/halfcheetah` is `configs/mujoco/halfcheetah.toml`; "
          "also `mujoco/walker2d`, `mujoco/hopper`, `mujoco/ant`, `mujoco/swimmer`, `mujoco/reacher`) or any `.toml` "
          "file, then overrides `mujoco.key=value`. `mujoco.task` is read first: every other key starts from that "
-         "task's Gymnasium v4 default (shared/spec/mujoco-tasks.md), not from the column below, which shows "
+         "task's Gymnasium v4 default (docs/reference-code.md M§), not from the column below, which shows "
          "HalfCheetah's. Keys a task does not use are ignored by it. Bounds may be `inf` / `-inf`.\n";
   out << mujoco_config_registry().reference_tables(mujoco_defaults("halfcheetah"));
   return out.str();

@@ -1,5 +1,5 @@
 #pragma once
-// The MuJoCo locomotion tasks with Gymnasium v4 semantics (spec mujoco-tasks.md): one env's mjData
+// The MuJoCo locomotion tasks with Gymnasium v4 semantics (docs/reference-code.md M§): one env's mjData
 // over a shared MujocoModel. This class holds the mechanics every task shares (ctrl, frame skip,
 // mj_rnePostConstraint, the step limit, reset with mj_resetData + noise + mj_forward); each task
 // adds its observation, reward, health rule and reset noise (mujoco_tasks.cpp).

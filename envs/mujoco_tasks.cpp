@@ -1,4 +1,4 @@
-// The per-task part of the six Gymnasium v4 MuJoCo tasks (spec mujoco-tasks.md §3): observation,
+// The per-task part of the six Gymnasium v4 MuJoCo tasks (M§3): observation,
 // reward terms and info keys, health rule, reset noise.
 #include <algorithm>
 #include <cmath>
@@ -135,7 +135,7 @@ class Ant : public MujocoEnv {
     if (config_.use_contact_forces)  // every body, world row included; torque (3) then force (3)
       for (int i = 0; i < 6 * model()->nbody; ++i) *obs++ = contact_force(i);
   }
-  // The torso body frame origin (xpos), read right after stepping: it lags qpos (spec §1.4).
+  // The torso body frame origin (xpos), read right after stepping: it lags qpos (M§1.4).
   void before_step(const std::vector<double>&) override {
     x_before_ = data_->xpos[3 * torso_];
     y_before_ = data_->xpos[3 * torso_ + 1];
@@ -159,7 +159,7 @@ class Ant : public MujocoEnv {
       for (int i = 0; i < 6 * model()->nbody; ++i) sum += contact_force(i) * contact_force(i);
       const double contact = config_.contact_cost_weight * sum;
       costs += contact;
-      out.info.set("reward_ctrl", -contact);  // v4 overwrites the ctrl entry (spec §3.4)
+      out.info.set("reward_ctrl", -contact);  // v4 overwrites the ctrl entry (M§3.4)
     }
     out.reward = forward + survive - costs;
     out.terminated = terminated();
@@ -240,7 +240,7 @@ class Reacher : public MujocoEnv {
     *obs++ = data_->qvel[0], *obs++ = data_->qvel[1];
     for (int k = 0; k < 3; ++k) *obs++ = data_->xpos[3 * fingertip_ + k] - data_->xpos[3 * target_ + k];
   }
-  // The reward is computed from the state before simulating (spec §3.6).
+  // The reward is computed from the state before simulating (M§3.6).
   void before_step(const std::vector<double>& action) override {
     double d2 = 0;
     for (int k = 0; k < 3; ++k) {

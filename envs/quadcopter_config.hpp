@@ -1,6 +1,6 @@
 #pragma once
 // Every setting of the quadcopter hover environment, with its default, in one typed struct. The
-// defaults are the thesis's simulation (spec rl-reference.md §7.1-7.2): observation [z, v_prev],
+// defaults are the thesis's simulation (R§7.1-7.2): observation [z, v_prev],
 // a vertical-velocity action clipped to ±0.2 m/s, 10 Hz, 100-step episodes, reward −|z − 1|, and a
 // uniform ±1 cm random walk on the altitude itself. The `realistic` section (off by default) adds
 // what the hardware has and the thesis simulation has not: a first-order velocity response, an

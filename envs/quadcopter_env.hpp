@@ -1,5 +1,5 @@
 #pragma once
-// The quadcopter hover task (spec rl-reference.md §7): a Crazyflie asked to climb from 0.1 m to
+// The quadcopter hover task (R§7): a Crazyflie asked to climb from 0.1 m to
 // 1 m and hold it with vertical-velocity commands at 10 Hz.
 //   observation [z, v_prev]: the measured altitude and the last applied (clipped) command;
 //   action      [v_z] in m/s, clipped to ±action.bound (or InputError with action.out_of_range=error);

@@ -1,7 +1,7 @@
 #pragma once
 // `sapps pipeline`: training runs in stages, each starting from the previous stage's networks,
 // Adam state and return statistics (the thesis's sim → real → sim protocol for the quadcopter,
-// spec rl-reference.md §7.4, where the reference needed hand edits between stages).
+// R§7.4, where the reference needed hand edits between stages).
 //
 // A pipeline file (configs/pipeline/*.toml):
 //   [pipeline]

@@ -400,7 +400,7 @@ void check_run_logs(const ReportTable& t) {
 std::string report_markdown(const ReportTable& t) {
   std::ostringstream s;
   // "% of SH": coupling relative to the experiment's Shack–Hartmann row; "fluctuation (sampled)":
-  // the reference's measure of the training updates (spec §6.1), Table 6.7's column.
+  // the reference's measure of the training updates (R§6.1), Table 6.7's column.
   s << "| experiment | method | seeds | coupling % | % of SH | action fluctuation | fluctuation (sampled) | return | Sm | steps |\n"
     << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   auto line = [&](const ReportRow& r) {

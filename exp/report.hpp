@@ -26,7 +26,7 @@ struct ReportMetrics {
   double return_mean = 0;
   double sm = 0;
   // The reference's sampled fluctuation of the training updates (result.json's
-  // update_action_fluctuation, spec §6.1: Table 6.7's column); NaN where a run has none.
+  // update_action_fluctuation, R§6.1: Table 6.7's column); NaN where a run has none.
   double update_fluctuation = std::numeric_limits<double>::quiet_NaN();
 };
 

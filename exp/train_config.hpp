@@ -18,7 +18,7 @@ struct TrainConfig {
     std::string kind = "ao";          // ao: the WSL-AO env (frame-stacked); mujoco: a MuJoCo task; quadcopter: the hover task;
                                       // plant: an external plant over the plant protocol (docs/plant-protocol.md)
     std::string preset = "thesis";    // ao: the preset the [sim], [atmosphere], ... sections of this file override
-    int stack = 7;                    // ao: frame stack k of observations and actions (spec §4.1)
+    int stack = 7;                    // ao: frame stack k of observations and actions (R§4.1)
   } env;
   AoConfig ao;                        // env.kind = ao: the env's own keys (sections sim, atmosphere, dm, ...)
   MujocoConfig mujoco;                // env.kind = mujoco: the [mujoco] section

@@ -32,7 +32,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     // [env]
     KEY(env, kind, {}, "ao|mujoco|quadcopter|plant", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md); quadcopter: the hover task (the [quadcopter] section, docs/quadcopter-config.md); plant: an external plant over the plant protocol (the [plant] section, docs/plant-protocol.md)"),
     KEY(env, preset, {}, "", "ao: the AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
-    KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (spec §4.1)"),
+    KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (R§4.1)"),
 
     // [plant]
     KEY(plant, command, {}, "", "env.kind = plant: the plant to start, its argv split at spaces ({tools} = sapps's tools/ folder), e.g. \"/usr/bin/python3 {tools}/plant_bridge.py --backend crazyflie\"; empty: connect to plant.host:plant.port"),
@@ -45,7 +45,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(plant, stop_timeout, open_closed(0, 3600), "", "seconds for the safe stop's acknowledgement (after landing)"),
 
     // [network]
-    KEY(network, kind, {}, "ao|mlp", "ao: observation and action encoders + combiner (spec §4.2); mlp: [H, H] (spec §4.3)"),
+    KEY(network, kind, {}, "ao|mlp", "ao: observation and action encoders + combiner (R§4.2); mlp: [H, H] (R§4.3)"),
     KEY(network, hidden, closed(2, 8192), "", "hidden size H"),
     KEY(network, activation, {}, "tanh|relu", "mlp only: hidden activation"),
     KEY(network, max_action, closed(0, 1e6), "", "ao: mean = max_action·tanh(·), must be > 0; mlp: 0 = unbounded mean"),
@@ -73,23 +73,23 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(ppo, action_bound_method, {}, "clip|none", "clip: the env receives clip(sample, low, high) (the reference); none: the raw sample"),
 
     // [regulariser]
-    KEY(regulariser, kind, {}, "none|sapps|caps|lipsnet_g|lipsnet_l", "smoothness term added to every minibatch loss; lipsnet_* put a LipsNet block on the actor's combiner (spec §3)"),
+    KEY(regulariser, kind, {}, "none|sapps|caps|lipsnet_g|lipsnet_l", "smoothness term added to every minibatch loss; lipsnet_* put a LipsNet block on the actor's combiner (R§3)"),
 
     // [sapps]
-    KEY(sapps, lambda, closed(0, 1000), "", "λ_P, weight of the SAPPS term (spec §1.2)"),
+    KEY(sapps, lambda, closed(0, 1000), "", "λ_P, weight of the SAPPS term (R§1.2)"),
     KEY(sapps, c_hm, open_closed(0, 1e6), "", "c_hm: the target is ‖Δμ‖ = ‖Δs‖/c_hm"),
     KEY(sapps, eta, open_closed(0, 1), "", "η, scale of the epsilons ε1, ε2"),
     KEY(sapps, epsilon, {}, "half_normal|constant", "half_normal: ε = η·|N(0,1)| per element and call (the reference); constant: ε = η"),
     KEY(sapps, distance, {}, "frame_mean|full", "‖Δs‖: frame_mean = mean over the stacked observation frames of the per-frame L2 (the reference); full = L2 of the whole state"),
 
     // [caps]
-    KEY(caps, lambda_t, closed(0, 1000), "", "λ_T, weight of the temporal term ‖μ(s′)−μ(s)‖ (spec §2)"),
+    KEY(caps, lambda_t, closed(0, 1000), "", "λ_T, weight of the temporal term ‖μ(s′)−μ(s)‖ (R§2)"),
     KEY(caps, lambda_s, closed(0, 1000), "", "λ_S, weight of the spatial term ‖μ(s)−μ(s̄)‖"),
     KEY(caps, sigma, closed(0, 1e6), "", "standard deviation of s̄ ~ N(s, σ²), in observation units"),
     KEY(caps, noise_on, {}, "observations|state", "observations: noise on the stacked observation block only (the reference); state: on everything"),
 
     // [lipsnet]
-    KEY(lipsnet, k_init, closed(-100, 100), "", "G: pre-softplus initial K; L: offset of the K-net's output bias (spec §3.2)"),
+    KEY(lipsnet, k_init, closed(-100, 100), "", "G: pre-softplus initial K; L: offset of the K-net's output bias (R§3.2)"),
     KEY(lipsnet, lambda, closed(0, 1000), "", "weight of mean(K²)"),
     KEY(lipsnet, eps, open_closed(0, 1), "", "ε of K·f(x)/(‖J‖_F + ε)"),
     KEY(lipsnet, lr_k, open_closed(0, 1), "", "learning rate of K (its own Adam parameter group)"),
@@ -363,7 +363,7 @@ std::string train_config_reference_markdown() {
          "`network.kind = ao`, which needs `env.kind = ao`.\n\n"
          "The presets of `configs/ao/` (`v5`, `v50`, `v500`: the thesis's dynamic 5, 50 and 500 m/s runs; "
          "`quasi_static_dr0_2`, `quasi_static_dr0_5`: frozen screens at D/r0 = 2 and 5), each as `ppo`, `sapps`, "
-         "`caps`, `lipsnet_g` and `lipsnet_l`, write out the values of shared/spec/rl-reference.md §5.2.\n";
+         "`caps`, `lipsnet_g` and `lipsnet_l`, write out the values of docs/reference-code.md R§5.2.\n";
   out << own_registry().reference_tables(TrainConfig{});
   return out.str();
 }

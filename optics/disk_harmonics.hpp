@@ -21,7 +21,7 @@
 //                     stored here divides by sqrt(sum(z[mask]**2 * grid.weights[mask])));
 //   unit_sum_squares  Σ z² = 1 (another HCIPy revision divides by sqrt(sum(z[mask]**2))).
 // We could not pin which of the two HCIPy revisions is 0.6.0. The reference divides every
-// mode by its peak-to-peak anyway (spec §5.1), which cancels any normalisation.
+// mode by its peak-to-peak anyway (A§5.1), which cancels any normalisation.
 #include <vector>
 
 #include "optics/grid.hpp"

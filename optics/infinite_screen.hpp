@@ -1,6 +1,6 @@
 #pragma once
 // Frozen-flow phase screens of unlimited length by auto-regressive extrusion (Assémat et al. 2006;
-// spec §4.4-4.5), wind along +x only: the content moves towards -x and new columns enter at
+// A§4.4-4.5), wind along +x only: the content moves towards -x and new columns enter at
 // ix = n-1 (the reference's 'right' extrusion).
 //
 // MODEL (immutable, shared by every env): the stencil and the two operators, for r0 = 1 m:

@@ -1,5 +1,5 @@
 #pragma once
-// Square Shack–Hartmann wavefront sensor (the thesis' classical baseline, spec §10): a magnifier,
+// Square Shack–Hartmann wavefront sensor (the thesis' classical baseline, A§10): a magnifier,
 // a square lenslet array, a camera in the lenslets' focal plane, optional photon noise and a
 // centroid estimator. The sensor is an immutable model built once and shared (copies share it);
 // noise comes from the caller's Rng and scratch memory is per thread, so const calls may run
@@ -144,7 +144,7 @@ class ShackHartmannSensor {
   std::shared_ptr<const Model> m_;  // immutable; copies of the sensor share it
 };
 
-// Interaction-matrix column convention (spec §10.3, §12 item 12).
+// Interaction-matrix column convention (A§10.3, §12 item 12).
 enum class CalibrationConvention {
   reference,  // column = (s₊ − s₋)/p: twice the derivative, as HCIPy's tutorial and the thesis
   corrected,  // column = (s₊ − s₋)/(2p): the derivative

@@ -36,7 +36,7 @@ double ssim_2d(const double* x, const double* y, int rows, int cols, double data
 double ssim_1d(const double* x, const double* y, int n, double data_range,
                const SsimParams& params = {});
 
-// The reference environment's quirk (spec §9): structural_similarity(focal_power, ref,
+// The reference environment's quirk (A§9): structural_similarity(focal_power, ref,
 // data_range = 3.017) on the *flat* 25-vectors, i.e. a 1-D SSIM with a 7-sample window,
 // where ref is 25 zeros with 3.017 at index 12. The value is computed and thrown away by the
 // reference (smf_ssim reward); use it only for logging.

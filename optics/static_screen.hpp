@@ -1,5 +1,5 @@
 #pragma once
-// Static von Kármán phase screens by the reference's multiscale spectral method (spec §4.3):
+// Static von Kármán phase screens by the reference's multiscale spectral method (A§4.3):
 //   S(x) = Re Σ_{grid 1} a_k ξ_k e^{i 2π f_k·x}  +  Re Σ_{grid 2} a_k ξ_k e^{i 2π f_k·x},
 //   a_k = sqrt(Φ(f_k) Δf²), ξ_k = N(0,1) + i N(0,1),
 // where grid 1 is the native FFT frequency grid of the pupil (Δf = 1/(nδ)) restricted to

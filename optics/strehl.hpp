@@ -1,7 +1,7 @@
 #pragma once
 // Strehl ratio estimators.
 //
-// (a) Focal-plane definition of the reference environment (spec §9, 'strehl_ratio' reward):
+// (a) Focal-plane definition of the reference environment (A§9, 'strehl_ratio' reward):
 //       SR = I(p) / (max(I_ref) * s),  p = argmax(I_ref)
 //     where I_ref is the unaberrated PSF (total power 1 in the reference) and s scales it to the
 //     power of the aberrated wavefront (3.9e12 in the reference). The reference's argmax is the

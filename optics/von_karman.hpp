@@ -6,7 +6,7 @@
 // Spatial frequencies f are in cycles per metre, distances in metres.
 //   Φ(f)  = 0.0229 · r0^(-5/3) · (f² + 1/L0²)^(-11/6)                        (HCIPy "per Hz" PSD)
 //   C(r)  = (L0/r0)^(5/3) · Γ(11/6)/(2^(5/6) π^(8/3)) · (24/5 Γ(6/5))^(5/6) · x^(5/6) K_{5/6}(x),
-//           x = 2πr/L0                                                      (spec §4.2)
+//           x = 2πr/L0                                                      (A§4.2)
 //   D(r)  = 2 (C(0) - C(r)), C(0) = its finite limit at x -> 0.
 // The rounded PSD constant 0.0229 makes ∫Φ d²f exceed C(0) by 0.02 % (the exact value is
 // 0.0228956); both are kept as the reference writes them.
@@ -17,7 +17,7 @@ namespace sapps {
 // Fried parameter at `lambda` for a Fried parameter r0_ref given at lambda_ref (r0 ∝ λ^(6/5)).
 double r0_at(double r0_ref, double lambda_ref, double lambda);
 // Integrated Cn² (m^(1/3)) of a layer whose Fried parameter at `lambda` is r0:
-// Cn² = r0^(-5/3) / (0.423 k²), k = 2π/λ (spec §1.6).
+// Cn² = r0^(-5/3) / (0.423 k²), k = 2π/λ (A§1.6).
 double cn2_from_r0(double r0, double lambda);
 // Inverse of cn2_from_r0: r0 = (0.423 k² Cn²)^(-3/5).
 double r0_from_cn2(double cn2, double lambda);

@@ -1,6 +1,6 @@
 #pragma once
 // Generalised advantage estimation, exactly as Tianshou 0.5.1 computes it in PPO's process_fn
-// (shared/spec/rl-reference.md §5.1), over one env's sub-buffer of T consecutive transitions.
+// (docs/reference-code.md R§5.1), over one env's sub-buffer of T consecutive transitions.
 #include <cstdint>
 #include <string>
 

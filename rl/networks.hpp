@@ -1,12 +1,12 @@
 #pragma once
 // The actor and critic networks (LibTorch; included only by rl/*.cpp).
 //
-// AO (spec §4.2): the state is [obs frames (stack × obs_dim), action frames (stack × act_dim)]; an
+// AO (R§4.2): the state is [obs frames (stack × obs_dim), action frames (stack × act_dim)]; an
 // obs head and an action head (Linear-ReLU-Linear-ReLU, width H each) are concatenated (2H) and a
-// combiner (three Linear-ReLU layers of width ⌊2H/3⌋) gives the features. MLP (spec §4.3): two
+// combiner (three Linear-ReLU layers of width ⌊2H/3⌋) gives the features. MLP (R§4.3): two
 // Linear-activation layers of width H. The actor's mean is max_action·tanh(Linear(features)) (or the
 // plain Linear when max_action is 0) with a state-independent log σ; the critic is a separate
-// network of the same shape with V = Linear(features → 1). LipsNet-G/-L (spec §3) wrap the actor's
+// network of the same shape with V = Linear(features → 1). LipsNet-G/-L (R§3) wrap the actor's
 // combiner: y = tanh(K(x)·f(x)/(‖∂f/∂x‖_F + ε)).
 #include <torch/torch.h>
 

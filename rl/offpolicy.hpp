@@ -4,7 +4,7 @@
 // available on the actor's deterministic action (the thesis's future work). Torch-free interface:
 // exp/ and apps/ include only this.
 //
-// Unlike the thesis's old SAC/DDPG (shared/spec/rl-reference.md §8), the target networks start as
+// Unlike the thesis's old SAC/DDPG (docs/reference-code.md R§8), the target networks start as
 // copies of the online nets, the TD target bootstraps through truncation but not through
 // termination, and SAC's Q is evaluated at the sampled action. The thesis's "semi-learned"
 // temperature (α never below a floor, log α itself unclamped) is available as sac_alpha_floor.

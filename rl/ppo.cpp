@@ -1,4 +1,4 @@
-// PPO as the thesis's experiments ran it (Tianshou 0.5.1 semantics, spec §5.1), with the SAPPS,
+// PPO as the thesis's experiments ran it (Tianshou 0.5.1 semantics, R§5.1), with the SAPPS,
 // CAPS and LipsNet terms. Read top to bottom: set-up, collect, returns (GAE), learn, epoch
 // bookkeeping, checkpoints.
 #include "rl/ppo.hpp"
@@ -71,7 +71,7 @@ struct ShardLoss {
   double actor_weight = 1, critic_weight = 1;
 };
 
-// The reference's "action fluctuation" (spec §6.1, Table 6.7's column): over a minibatch, the mean of
+// The reference's "action fluctuation" (R§6.1, Table 6.7's column): over a minibatch, the mean of
 // ‖ã′ − ã‖ with ã ~ π(·|s), ã′ ~ π(·|s′) freshly sampled from the current policy (the sampling noise
 // included: about σ√(2d)). Its own random stream per minibatch, so training draws nothing for it.
 double sampled_action_fluctuation(const torch::Tensor& mu, const torch::Tensor& mu_next, const torch::Tensor& log_std,

@@ -1,6 +1,6 @@
 #pragma once
 // PPO with the smoothness terms (SAPPS, CAPS, LipsNet) over a VectorEnv, as the thesis's
-// experiments ran it (spec §5.1). Torch-free interface: exp/ and apps/ include only this.
+// experiments ran it (R§5.1). Torch-free interface: exp/ and apps/ include only this.
 //
 // Checkpoints and resume: every `checkpoint_every_epochs` epochs (and at the end) the networks,
 // the optimiser, the return statistics, the random streams and the counters are written atomically

@@ -1,6 +1,6 @@
 #pragma once
 // Settings of PPO and of the smoothness terms it adds (plain data, no LibTorch). Defaults are the
-// thesis's 50 m/s AO experiment (shared/spec/rl-reference.md §5.2); configs/ao/*.toml set the others.
+// thesis's 50 m/s AO experiment (docs/reference-code.md R§5.2); configs/ao/*.toml set the others.
 #include <cstdint>
 #include <string>
 
@@ -8,7 +8,7 @@ namespace sapps {
 
 // The actor/critic networks.
 struct NetworkConfig {
-  std::string kind = "ao";            // ao: obs/action encoders + combiner (spec §4.2); mlp: [H, H] (spec §4.3)
+  std::string kind = "ao";            // ao: obs/action encoders + combiner (R§4.2); mlp: [H, H] (R§4.3)
   int hidden = 320;                   // H
   std::string activation = "tanh";    // mlp only: tanh | relu
   double max_action = 10.0;           // ao: mean = max_action·tanh(·); mlp: unbounded mean when 0
@@ -16,7 +16,7 @@ struct NetworkConfig {
   double last_layer_scale = 0.01;     // the mean layer's weights are multiplied by this after orthogonal init
 };
 
-// PPO (spec §5.1). Gradient steps per collect = repeat_per_collect × minibatches.
+// PPO (R§5.1). Gradient steps per collect = repeat_per_collect × minibatches.
 struct PpoConfig {
   double lr = 1e-6;
   double value_lr = 0;                // the critic's own Adam learning rate; 0 = lr (one group, the reference AO/MJ)
@@ -43,7 +43,7 @@ struct RegulariserConfig {
   std::string kind = "none";          // none | sapps | caps | lipsnet_g | lipsnet_l
 };
 
-// SAPPS, thesis Eq. 3.10: λ·mean |ln(c_hm (‖μ(s′)−μ(s)‖+ε1)/(‖s′−s‖+ε2))| (spec §1).
+// SAPPS, thesis Eq. 3.10: λ·mean |ln(c_hm (‖μ(s′)−μ(s)‖+ε1)/(‖s′−s‖+ε2))| (R§1).
 struct SappsConfig {
   double lambda = 0.075;              // λ_P
   double c_hm = 3.0;
@@ -52,7 +52,7 @@ struct SappsConfig {
   std::string distance = "frame_mean";      // frame_mean: mean over the stacked observation frames of per-frame L2 (reference AO); full: L2 of the whole state
 };
 
-// CAPS: λ_T‖μ(s′)−μ(s)‖ + λ_S‖μ(s)−μ(s̄)‖, s̄ ~ N(s, σ²) (spec §2).
+// CAPS: λ_T‖μ(s′)−μ(s)‖ + λ_S‖μ(s)−μ(s̄)‖, s̄ ~ N(s, σ²) (R§2).
 struct CapsConfig {
   double lambda_t = 0.5;
   double lambda_s = 0.05;
@@ -60,7 +60,7 @@ struct CapsConfig {
   std::string noise_on = "observations";    // observations: the stacked observation block only (reference AO); state: everything
 };
 
-// LipsNet-G / LipsNet-L on the actor's combiner (spec §3).
+// LipsNet-G / LipsNet-L on the actor's combiner (R§3).
 struct LipsNetConfig {
   double k_init = 0.3;                // pre-softplus initial value (G); bias offset of the K-net's output (L)
   double lambda = 1e-7;               // weight of mean(K²)

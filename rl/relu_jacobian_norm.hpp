@@ -1,6 +1,6 @@
 #pragma once
 // ‖∂f/∂x‖_F² per sample of a ReLU MLP f(x) = relu(Wn … relu(W1 x + b1) … + bn), LipsNet's divisor
-// (spec §3.2), computed on the active units only (included only by rl/*.cpp).
+// (R§3.2), computed on the active units only (included only by rl/*.cpp).
 //
 // J = Dn Wn ⋯ D2 W2 D1 W1 with Dk the 0/1 masks of the pre-activations, so only the rows and columns
 // of active units enter: with Q = Wn[an, an−1] ⋯ W2[a2, a1] (ak: the active units of layer k) and

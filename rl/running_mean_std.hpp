@@ -1,6 +1,6 @@
 #pragma once
 // Running mean and variance of a scalar stream, as Tianshou 0.5.1's RunningMeanStd (used for the
-// returns when rew_norm is on, shared/spec/rl-reference.md §5.1).
+// returns when rew_norm is on, docs/reference-code.md R§5.1).
 #include <cstddef>
 
 namespace sapps {

@@ -1,6 +1,6 @@
 #pragma once
 // Smoothness of executed action sequences: the FFT measure Sm of the CAPS paper as the thesis's
-// MuJoCo code computes it (shared/spec/rl-reference.md §6.2), and the mean step-to-step action change.
+// MuJoCo code computes it (docs/reference-code.md R§6.2), and the mean step-to-step action change.
 #include <algorithm>
 #include <cmath>
 #include <numbers>

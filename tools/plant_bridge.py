@@ -8,7 +8,7 @@ Back ends:
   --backend sim        the hover simulation of envs/quadcopter_env.cpp, same RNG (core/rng.hpp), same
                        arithmetic: a seeded sim gives the C++ QuadcopterEnv's trajectory.
   --backend crazyflie  a Crazyflie 2.1 through cflib (imported only here), as the thesis flew it
-                       (spec rl-reference.md §7.3). Not tested in CI: needs the radio and the drone.
+                       (R§7.3). Not tested in CI: needs the radio and the drone.
 
 Transport: stdin/stdout by default (sapps spawns the bridge), or --tcp PORT to listen on
 --host:PORT (PORT 0 picks a free one); the bridge prints {"listening": PORT} on stdout once it
@@ -165,7 +165,7 @@ class SimHover:
 
 
 class CrazyflieHover:
-    """A Crazyflie 2.1 with a Flow deck, as in the thesis (spec §7.3): take off to 0.1 m, vertical
+    """A Crazyflie 2.1 with a Flow deck, as in the thesis (R§7.3): take off to 0.1 m, vertical
     velocity set-points through cflib's MotionCommander (which streams send_hover_setpoint at its
     own rate, so the drone never goes without set-points), altitude from the stateEstimate.z log
     variable, land at 0.5 m/s to stop, send_stop_setpoint (motors off) on an attitude fault."""

@@ -36,7 +36,7 @@ TEST(Cli, ProbeReproducesAFixtureCase) {
 TEST(Cli, ProbeWithAction) {
   const CliRun r = run("env probe --config thesis --set atmosphere.enabled=false --action 0.5,-0.3,0.2,0,0.1,0,0,-0.2,0");
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NEAR(r.last["coupling"].get<double>(), 0.753443, 1e-6);  // spec §15.2 (float64 action, not float32)
+  EXPECT_NEAR(r.last["coupling"].get<double>(), 0.753443, 1e-6);  // A§15.2 (float64 action, not float32)
   EXPECT_NEAR(r.last["dm_surface_std"].get<double>(), 4.4e-7, 1e-18);
 }
 

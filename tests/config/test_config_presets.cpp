@@ -47,7 +47,7 @@ TEST(ConfigPresets, ThesisEqualsStructDefaults) {
   EXPECT_EQ(thesis.atmosphere.shift_interpolation, "spline5");
 }
 
-// The reference environment of spec §0, checked against the numbers of the spec, not the struct.
+// The reference environment of A§0, checked against the reference's numbers, not the struct.
 TEST(ConfigPresets, ThesisIsTheReferenceEnvironment) {
   const AoConfig c = load_ao_config("thesis", {}, kConfigDir);
   EXPECT_EQ(c.sim.pupil_pixels, 240);

@@ -64,7 +64,7 @@ TEST(AoEnv, EpisodeTruncatesAfterConfiguredSteps) {
 
 TEST(AoEnv, DynamicResetKeepsTimeAndMirror) {
   // The reference's dynamic runs: reset neither advances time nor flattens the mirror, so the
-  // reset observation equals the last step's (spec §7.2).
+  // reset observation equals the last step's (A§7.2).
   auto system = make_system({"sim.precision=float64"});
   auto env = AoEnv::create(system, 0, 1);
   std::vector<double> obs;

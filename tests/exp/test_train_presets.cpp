@@ -1,5 +1,5 @@
-// The training presets of configs/ao: they load, they carry the spec's values (shared/spec/
-// rl-reference.md §5.2, checked against the spec's numbers, not the struct), overrides, round trip, docs.
+// The training presets of configs/ao: they load, they carry the reference code's values
+// (docs/reference-code.md R§5.2, checked against its numbers, not the struct), overrides, round trip, docs.
 #include <gtest/gtest.h>
 
 #include "tests/config/temp_config.hpp"
@@ -80,7 +80,7 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
   }
 }
 
-// configs/mujoco/<task>/{ppo,sapps,caps}: spec §5.3 (the thesis's Tables B.1-B.6).
+// configs/mujoco/<task>/{ppo,sapps,caps}: R§5.3 (the thesis's Tables B.1-B.6).
 TEST(TrainPresets, MujocoPresetsAreTheReferencesTable) {
   struct Row {
     const char* task;
@@ -134,7 +134,7 @@ TEST(TrainPresets, MujocoPresetsAreTheReferencesTable) {
   EXPECT_THROW(load("mujoco/walker2d/sapps", {"network.kind=ao"}), ConfigError);
 }
 
-// configs/quadcopter/{ppo,sapps,caps}: Table 4.5 (spec §5.4) as sapps's PPO can run it.
+// configs/quadcopter/{ppo,sapps,caps}: Table 4.5 (R§5.4) as sapps's PPO can run it.
 TEST(TrainPresets, QuadcopterPresetsAreTable45) {
   for (const char* m : {"ppo", "sapps", "caps"}) {
     SCOPED_TRACE(m);

@@ -22,7 +22,7 @@ TEST(Strehl, ReferencePeakIsFirstMaximum) {
 }
 
 TEST(Strehl, FocalPlaneRatioWithPowerScale) {
-  // Reference PSF of total power 1, the aberrated beam carries 3.9e12 (as in spec §9).
+  // Reference PSF of total power 1, the aberrated beam carries 3.9e12 (as in A§9).
   const std::vector<double> ref{0.01, 0.02, 0.9, 0.02, 0.01};
   const auto r = make_strehl_reference(ref.data(), 5);
   std::vector<double> aberrated{0.1, 0.3, 0.45, 0.1, 0.05};

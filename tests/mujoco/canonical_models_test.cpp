@@ -1,4 +1,4 @@
-// The shipped models (models/mujoco, authored from spec §5) against the canonical Gymnasium files in
+// The shipped models (models/mujoco, authored from M§5) against the canonical Gymnasium files in
 // ../shared/mujoco-models: the same compiled model and the same rollout. Skipped without them.
 #include <map>
 
@@ -86,7 +86,7 @@ TEST_P(MujocoCanonical, SameCompiledModel) {
   expect_close("actuator_ctrlrange", s->actuator_ctrlrange, c->actuator_ctrlrange, 2 * s->nu);
 }
 
-// The compiled masses listed in spec §5 (given there to 4-5 significant digits).
+// The compiled masses listed in M§5 (given there to 4-5 significant digits).
 TEST_P(MujocoCanonical, MassesOfTheSpec) {
   const std::map<std::string, std::vector<std::pair<const char*, double>>> masses = {
       {"halfcheetah", {{"torso", 6.2502}, {"bthigh", 1.5435}, {"bshin", 1.5874}, {"bfoot", 1.0954},
@@ -107,7 +107,7 @@ TEST_P(MujocoCanonical, MassesOfTheSpec) {
 
 // The same seeded reset and 100 steps of a fixed action sequence. Four tasks compile to the same
 // bits and roll out bit for bit. Walker2d's and Hopper's canonical files carry lengths like
-// 0.19999999999999996 (from a global-to-local conversion) where the spec, and so the shipped file,
+// 0.19999999999999996 (from a global-to-local conversion) where M§5, and so the shipped file,
 // says 0.2: 4e-17 at reset, measured 7e-14 after 100 steps (contacts amplify it), so 1e-9 is
 // round-off with margin; a real model difference moves the state by far more within 100 steps.
 TEST_P(MujocoCanonical, SameRollout) {

@@ -1,4 +1,4 @@
-// reset(seed): determinism, per-env streams, the noise of each task (spec §1.3, §3).
+// reset(seed): determinism, per-env streams, the noise of each task (M§1.3, §3).
 #include "tests/mujoco/mujoco_test_util.hpp"
 
 namespace sapps {

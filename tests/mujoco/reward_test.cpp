@@ -1,5 +1,5 @@
 // Reward terms recomputed from the state before and after each step of a scripted rollout, with the
-// spec's constants written out here (spec §2 dt, §3 weights), compared with reward and info.
+// reference's constants written out here (M§2 dt, §3 weights), compared with reward and info.
 #include <numeric>
 
 #include "tests/mujoco/mujoco_test_util.hpp"

@@ -1,4 +1,4 @@
-// Observation and action spaces of the six tasks (spec §2, §3).
+// Observation and action spaces of the six tasks (M§2, §3).
 #include <limits>
 
 #include "tests/mujoco/mujoco_test_util.hpp"
@@ -57,7 +57,7 @@ TEST(MujocoSpaces, AntWithContactForcesHasAllFourteenBodies) {
   EXPECT_EQ(make_env(c)->observation_space().size(), 113);
 }
 
-// The observation is the documented slice of qpos/qvel (spec §3 tables).
+// The observation is the documented slice of qpos/qvel (M§3 tables).
 TEST(MujocoSpaces, ObservationLayout) {
   for (const std::string& task : kTasks) {
     SCOPED_TRACE(task);

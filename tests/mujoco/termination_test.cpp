@@ -1,5 +1,5 @@
 // Health rules (strict bounds for Walker2d and Hopper, inclusive for Ant), the v4 healthy-reward
-// quirk, and truncation at max_episode_steps (spec §1.2, §3.2-3.4).
+// quirk, and truncation at max_episode_steps (M§1.2, §3.2-3.4).
 #include <limits>
 
 #include "tests/mujoco/mujoco_test_util.hpp"

@@ -1,4 +1,4 @@
-// The hover task of spec §7: analytic heights for scripted actions, noise statistics, reward,
+// The hover task of R§7: analytic heights for scripted actions, noise statistics, reward,
 // bounds, episode ends, the realistic mode's delay, latency and lag, and determinism.
 #include <gtest/gtest.h>
 

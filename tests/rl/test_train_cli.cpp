@@ -191,7 +191,7 @@ TEST(TrainCli, TensorBoardEventsMatchTheJsonl) {
   }
 }
 
-// The reference's action fluctuation (spec §6.1), logged per epoch beside sapps's executed-action
+// The reference's action fluctuation (R§6.1), logged per epoch beside sapps's executed-action
 // measure: fresh samples ã ~ π(·|s), ã′ ~ π(·|s′) per minibatch, so at the start (σ = e^-0.5, 9
 // actions, μ′ ≈ μ) it is about σ·√2·E[χ₉] ≈ 2.49, for every regulariser; it draws nothing from
 // the training's random stream (the same records otherwise: SameSeedSameLogs...).

@@ -25,13 +25,13 @@ TEST(VonKarman, FriedParameterScalingAndCn2) {
   // at 1.5 µm r0 scales by (1.5/2.2)^(6/5) = 0.631542.
   EXPECT_NEAR(cn2_from_r0(0.10, 2.2e-6), 1.3453e-11, 1e-15);
   EXPECT_NEAR(cn2_from_r0(0.25, 2.2e-6), 2.9213e-12, 1e-16);
-  EXPECT_NEAR(r0_at(0.10, 2.2e-6, 1.5e-6), 0.0631542, 1e-7);  // spec §1.6 rounds the factor to 0.631533
+  EXPECT_NEAR(r0_at(0.10, 2.2e-6, 1.5e-6), 0.0631542, 1e-7);  // A§1.6 rounds the factor to 0.631533
   EXPECT_NEAR(r0_at(0.25, 2.2e-6, 1.5e-6), 0.1578855202697057, 1e-12);
   // Round trip, and Cn² is achromatic: the same Cn² gives r0 at another λ by the 6/5 law.
   const double cn2 = cn2_from_r0(0.1, 2.2e-6);
   EXPECT_NEAR(r0_from_cn2(cn2, 2.2e-6), 0.1, 1e-14);
   EXPECT_NEAR(r0_from_cn2(cn2, 1.5e-6), r0_at(0.1, 2.2e-6, 1.5e-6), 1e-14);
-  // Cn² = 1 at λ = 1 m gives r0 = 0.184663 m (spec §4.2).
+  // Cn² = 1 at λ = 1 m gives r0 = 0.184663 m (A§4.2).
   EXPECT_NEAR(r0_from_cn2(1.0, 1.0), 0.184663, 1e-6);
   EXPECT_THROW(cn2_from_r0(-1, 1e-6), InputError);
   EXPECT_THROW(r0_at(0.1, 0, 1e-6), InputError);

@@ -17,7 +17,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Noll 1..10 on the grid, each divided by its peak-to-peak over the full grid (spec §5.1).
+// Noll 1..10 on the grid, each divided by its peak-to-peak over the full grid (A§5.1).
 std::vector<std::vector<double>> ptp_zernikes(const Grid& g) {
   auto modes = zernike_basis(g, 10, 0.5);
   for (auto& m : modes) {

@@ -1,4 +1,4 @@
-// 200 independent static screens per r0, against the reference's 200-screen statistics (spec §15.3).
+// 200 independent static screens per r0, against the reference's 200-screen statistics (A§15.3).
 // Means must agree within 2 combined standard errors sqrt(SE_port² + SE_ref²) for the flat-mirror and
 // Shack-Hartmann couplings (the acceptance); the phase variances and detector figures within 3.
 #include <gtest/gtest.h>
