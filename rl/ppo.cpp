@@ -308,6 +308,23 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   // LipsNet's Jacobian norm (about 7 actor rows' work, bench_learner).
   const double actor_cost = (sapps ? 2.0 : caps ? 3.0 : 4.0 / 3.0) * (lipsnet ? 8.0 : 1.0);
   const std::unique_ptr<ThreadPool> learner_pool = n_shards > 1 ? std::make_unique<ThreadPool>(n_shards) : nullptr;
+  // μ of many states outside the loss (the rollout's, the old log-probabilities'): with learner
+  // shards, their rows in parts on the shards' threads (LipsNet's Jacobian norm is per row).
+  auto means_without_grad = [&](const torch::Tensor& states) {
+    const int64_t n = states.size(0);
+    if (n_shards == 1 || n < 2 * n_shards) {
+      torch::NoGradGuard ng;
+      return model->mean(states).contiguous();
+    }
+    std::vector<torch::Tensor> parts(static_cast<size_t>(n_shards));
+    learner_pool->parallel_for(n_shards, [&](int h) {
+      at::set_num_threads(1);
+      torch::NoGradGuard ng;
+      const int64_t r0 = n * h / n_shards, r1 = n * (h + 1) / n_shards;
+      parts[size_t(h)] = model->mean(states.narrow(0, r0, r1 - r0));
+    });
+    return torch::cat(parts).contiguous();
+  };
   const std::vector<torch::Tensor> trainable = model->parameters();
   const int64_t collects_total = (run.total_steps + B - 1) / B;
 
@@ -438,11 +455,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     // ---- collect T steps from each of the N envs ----
     use_blas_threads(1);
     for (int t = 0; t < T; ++t) {
-      torch::Tensor mu_t;
-      {
-        c10::InferenceMode guard;
-        mu_t = model->mean(float_tensor(obs, N, S)).contiguous();
-      }
+      const torch::Tensor mu_t = means_without_grad(float_tensor(obs, N, S));
       const float* mu = mu_t.data_ptr<float>();
       const std::vector<double> sigma = read_f64s(model->std().detach());
       for (int i = 0; i < N; ++i)
@@ -544,8 +557,9 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     compute_returns();
     torch::Tensor logp_old;
     {
+      const torch::Tensor mu_old = means_without_grad(states);
       torch::NoGradGuard ng;
-      logp_old = log_prob(actions, model->mean(states), model->log_std);
+      logp_old = log_prob(actions, mu_old, model->log_std);
     }
 
     // ---- learn: repeat_per_collect passes over shuffled minibatches ----
