@@ -11,7 +11,8 @@ out="${1:-/tmp/sapps_bench_training}"
 bash "$root/scripts/build.sh" sapps bench_learner >/dev/null
 rm -rf "$out" && mkdir -p "$out"
 # The machine kind first: figures of different CPU kinds are not comparable (BENCHMARKS.md).
-echo "# CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs), $(nproc) cores, L2 $(lscpu | awk -F: '/L2 cache/ {print $2}' | xargs)"
+l2="$(lscpu | awk -F: '/L2 cache/ {print $2}' | xargs)"
+echo "# CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs), $(nproc) cores, L2 ${l2:-not reported}"
 echo "# $(date -u +%Y-%m-%dT%H:%MZ) commit $(git -C "$root" rev-parse --short HEAD) load: $(cut -d' ' -f1-3 /proc/loadavg)"
 # The bench has no mallopt of its own: these set what `sapps` sets at start-up.
 export MALLOC_MMAP_THRESHOLD_=67108864 MALLOC_TRIM_THRESHOLD_=268435456

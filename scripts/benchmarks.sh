@@ -5,7 +5,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/build.sh" sapps bench_env bench_readout bench_screens bench_shack_hartmann
 b="${SAPPS_BUILD_DIR:-$root/build}"
 # The machine kind first: figures of different CPU kinds are not comparable (BENCHMARKS.md).
-echo "# CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs), $(nproc) cores, L2 $(lscpu | awk -F: '/L2 cache/ {print $2}' | xargs)"
+l2="$(lscpu | awk -F: '/L2 cache/ {print $2}' | xargs)"
+echo "# CPU: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs), $(nproc) cores, L2 ${l2:-not reported}"
 echo "# $(date -u +%Y-%m-%dT%H:%MZ) $(uname -n) load: $(cut -d' ' -f1-3 /proc/loadavg)"
 "$b/bench/bench_env" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 "$b/bench/bench_readout" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
