@@ -305,7 +305,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
   // The work of one actor row against one critic row, for cutting minibatches into equal shards:
   // the rows per sample of the actor's pass (μ(s′) and μ(s̄) too), the extra no-grad μ(s′) pass of the
   // fluctuation measure where the loss has none (about a third of a forward and backward), and
-  // LipsNet's Jacobian norm (about 7 actor rows' work, bench_learner).
+  // LipsNet's Jacobian norm (about 8 actor rows' work in bench_learner's LipsNet step).
   const double actor_cost = (sapps ? 2.0 : caps ? 3.0 : 4.0 / 3.0) * (lipsnet ? 8.0 : 1.0);
   const std::unique_ptr<ThreadPool> learner_pool = n_shards > 1 ? std::make_unique<ThreadPool>(n_shards) : nullptr;
   // μ of many states outside the loss (the rollout's, the old log-probabilities'): with learner
