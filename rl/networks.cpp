@@ -73,23 +73,15 @@ torch::Tensor TrunkImpl::forward(const torch::Tensor& state, torch::Tensor* k) {
                                       act_head->forward(state.narrow(1, ob, state.size(1) - ob))},
                                      1);
   if (!lipsnet) return combiner->forward(x);
-  // One pass for f(x) and the masks of its pre-activations, which give ‖∂f/∂x‖_F.
-  std::vector<torch::Tensor> weights, masks;
-  torch::Tensor f = x;
-  for (auto& l : combiner->layers) {
-    const torch::Tensor z = l->forward(f);
-    masks.push_back(z > 0);
-    weights.push_back(l->weight);
-    f = torch::relu(z);
-  }
-  const torch::Tensor jac = torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks).clamp_min(1e-30)).unsqueeze(1);
+  torch::Tensor f;  // f(x), from the same pass whose masks give ‖∂f/∂x‖_F
+  const torch::Tensor jac = relu_mlp_jacobian_frobenius(combiner, x, &f).unsqueeze(1);
   const torch::Tensor kx = global_k ? torch::nn::functional::softplus(k_param).expand({x.size(0), 1})
                                     : torch::nn::functional::softplus(k_out->forward(k_net->forward(x)));
   if (k) *k = kx;
   return torch::tanh(kx * f / (jac + lips_eps));
 }
 
-torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x) {
+torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value) {
   if (f->layers.empty()) throw InputError("jacobian: empty network");
   std::vector<torch::Tensor> weights, masks;
   torch::Tensor h = x;
@@ -99,6 +91,7 @@ torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tens
     weights.push_back(l->weight);
     h = torch::relu(z);
   }
+  if (value) *value = h;
   return torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks).clamp_min(1e-30));
 }
 

@@ -53,7 +53,8 @@ TORCH_MODULE(Trunk);
 
 // ‖∂f/∂x‖_F per sample for a ReLU DenseStack f, in closed form on the active units
 // (rl/relu_jacobian_norm.hpp). Differentiable in the weights (the masks are constants).
-torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x);
+// With `value`, f(x) of the same pass too.
+torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value = nullptr);
 
 struct ActorCriticImpl : torch::nn::Module {
   ActorCriticImpl(const NetworkConfig& net, const RegulariserConfig& reg, const LipsNetConfig& lips,

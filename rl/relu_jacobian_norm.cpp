@@ -4,8 +4,9 @@
 #include <immintrin.h>
 
 #include <algorithm>
-#include <stdexcept>
 #include <type_traits>
+
+#include "core/error.hpp"
 
 namespace sapps {
 
@@ -278,24 +279,24 @@ struct JacobianSqNorm : torch::autograd::Function<JacobianSqNorm> {
     std::vector<torch::Tensor> w{g}, masks;
     for (int k = 1; k < L; ++k) w.push_back(inputs[size_t(k)].contiguous());
     for (int k = 0; k < L; ++k) masks.push_back(inputs[size_t(L + k)]);
-    auto sets = std::make_shared<ActiveSets>(active_sets(masks));
-    torch::Tensor out = torch::empty({sets->batch}, g.options());
-    torch::Tensor buffer = torch::empty({keep ? sets->buffer_size + kSlack : 0}, g.options());
+    const ActiveSets sets = active_sets(masks);
+    torch::Tensor out = torch::empty({sets.batch}, g.options());
+    torch::Tensor buffer = torch::empty({keep ? sets.buffer_size + kSlack : 0}, g.options());
     AT_DISPATCH_FLOATING_TYPES(g.scalar_type(), "relu_mlp_jacobian_sq_norm", [&] {
       std::vector<const scalar_t*> wp;
       std::vector<int64_t> fan_in;
       for (const auto& t : w) wp.push_back(t.data_ptr<scalar_t>()), fan_in.push_back(t.size(1));
       std::vector<scalar_t> scratch, one;
       scalar_t* o = out.data_ptr<scalar_t>();
-      for (int64_t b = 0; b < sets->batch; ++b) {
+      for (int64_t b = 0; b < sets.batch; ++b) {
         scalar_t* buf;
         if (keep) {
-          buf = buffer.data_ptr<scalar_t>() + sets->buffer_at[size_t(b)];
+          buf = buffer.data_ptr<scalar_t>() + sets.buffer_at[size_t(b)];
         } else {
-          one.resize(size_t(sample_floats(*sets, b) + kSlack));
+          one.resize(size_t(sample_floats(sets, b) + kSlack));
           buf = one.data();
         }
-        o[b] = sample_forward(*sets, b, wp, fan_in, wp[0], g.size(0), buf, scratch);
+        o[b] = sample_forward(sets, b, wp, fan_in, wp[0], g.size(0), buf, scratch);
       }
     });
     if (keep) {
@@ -342,7 +343,7 @@ struct JacobianSqNorm : torch::autograd::Function<JacobianSqNorm> {
 torch::Tensor relu_mlp_jacobian_sq_norm(const std::vector<torch::Tensor>& weights,
                                         const std::vector<torch::Tensor>& masks) {
   if (weights.empty() || weights.size() != masks.size())
-    throw std::invalid_argument("relu_mlp_jacobian_sq_norm: one mask per layer");
+    throw InputError("relu_mlp_jacobian_sq_norm: one mask per layer");
   const torch::Tensor g0 = torch::matmul(weights[0], weights[0].t());
   const torch::Tensor g = 0.5 * (g0 + g0.t());  // exactly symmetric: d/dQ = 2 Q G
   std::vector<torch::Tensor> inputs{g};
