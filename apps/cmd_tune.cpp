@@ -7,6 +7,7 @@
 
 #include "apps/cli.hpp"
 #include "core/error.hpp"
+#include "core/file_probe.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps::cli {
@@ -33,7 +34,7 @@ void add_tune_command(CLI::App& app) {
     if (o->trials < 1) throw ConfigError("--trials", "must be >= 1");
     if (o->seed < 0) throw ConfigError("--seed", "must be >= 0");
     const TrainConfig c = load_train_config(o->config, o->sets, config_dir());
-    if (!o->space.empty() && !std::filesystem::is_regular_file(o->space)) throw FileError(o->space + ": no such search-space file");
+    if (!o->space.empty() && !names_regular_file(o->space)) throw FileError(o->space + ": no such search-space file");
     const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
     const std::string script = (std::filesystem::path(config_dir()) / ".." / "tools" / "tune.py").lexically_normal().string();
     std::vector<std::string> args = {python, script, "--sapps", this_binary(), "--config", o->config,

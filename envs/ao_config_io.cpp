@@ -8,6 +8,7 @@
 
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
+#include "core/file_probe.hpp"
 
 namespace sapps {
 namespace {
@@ -146,13 +147,13 @@ AoConfig load_ao_config(const std::string& name_or_file, const std::vector<std::
     std::string file = name_or_file;
     if (!is_path) {
       file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
-      if (!std::filesystem::is_regular_file(file)) {
+      if (!names_regular_file(file)) {
         std::string list;
         for (const std::string& p : ao_config_presets(config_dir)) list += (list.empty() ? "" : ", ") + p;
         throw ConfigError(name_or_file, "unknown preset; available presets: " + (list.empty() ? "(none)" : list) +
                                             " (the .toml files in " + config_dir + ")");
       }
-    } else if (!std::filesystem::is_regular_file(file)) {
+    } else if (!names_regular_file(file)) {
       throw ConfigError(file, "no such config file");
     }
     ao_config_registry().apply_file(config, file);

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/file_probe.hpp"
 
 namespace sapps {
 namespace {
@@ -43,11 +44,11 @@ std::vector<ConfigKey<MujocoConfig>> mujoco_keys() {
 
 std::string resolve(const std::string& name_or_file, const std::string& config_dir) {
   if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
-    if (!std::filesystem::is_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
+    if (!names_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
     return name_or_file;
   }
   const std::string file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
-  if (!std::filesystem::is_regular_file(file)) {
+  if (!names_regular_file(file)) {
     std::string list;
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "mujoco", ec))

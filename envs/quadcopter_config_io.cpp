@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/file_probe.hpp"
 
 namespace sapps {
 namespace {
@@ -63,7 +64,7 @@ QuadcopterConfig load_quadcopter_config(const std::string& name_or_file, const s
   if (!name_or_file.empty()) {
     std::string file = name_or_file;
     if (!(file.size() > 5 && file.ends_with(".toml"))) file = (std::filesystem::path(config_dir) / (file + ".toml")).string();
-    if (!std::filesystem::is_regular_file(file))
+    if (!names_regular_file(file))
       throw ConfigError(name_or_file, "no such quadcopter preset or file (the presets are configs/quadcopter/*.toml without [train])");
     quadcopter_config_registry().apply_file(c, file);
   }

@@ -10,6 +10,7 @@
 
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
+#include "core/file_probe.hpp"
 #include "envs/ao_config_io.hpp"
 #include "envs/mujoco_config_io.hpp"
 #include "envs/quadcopter_config_io.hpp"
@@ -187,14 +188,14 @@ struct ResolvedPreset {
 ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& config_dir) {
   namespace fs = std::filesystem;
   if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
-    if (!fs::is_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
+    if (!names_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
     return {name_or_file, ""};
   }
   const std::string file = (fs::path(config_dir) / (name_or_file + ".toml")).string();
-  if (fs::is_regular_file(file) && fs::path(file).filename() != kExperimentFile) return {file, ""};
+  if (names_regular_file(file) && fs::path(file).filename() != kExperimentFile) return {file, ""};
   const fs::path name(name_or_file);
   const fs::path experiment = fs::path(config_dir) / name.parent_path() / kExperimentFile;
-  if (name.has_parent_path() && fs::is_regular_file(experiment))
+  if (name.has_parent_path() && names_regular_file(experiment))
     for (const auto& [method, kind] : experiment_methods())
       if (name.filename() == method) return {experiment.string(), "regulariser.kind=" + kind};
   throw ConfigError(name_or_file, "unknown training preset; available presets: " +
@@ -205,7 +206,7 @@ ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& 
 // The same rule as load_ao_config: a name without '/' and not ending in ".toml" is a preset of config_dir.
 void require_ao_preset(const std::string& preset, const std::string& config_dir) {
   const bool is_path = preset.find('/') != std::string::npos || (preset.size() > 5 && preset.ends_with(".toml"));
-  if (is_path || std::filesystem::is_regular_file(std::filesystem::path(config_dir) / (preset + ".toml"))) return;
+  if (is_path || names_regular_file(std::filesystem::path(config_dir) / (preset + ".toml"))) return;
   throw ConfigError("env.preset", "unknown AO preset " + toml_quote(preset) + "; available presets: " +
                                       preset_list(ao_config_presets(config_dir)) + " (the .toml files in " + config_dir + ")");
 }

@@ -231,6 +231,10 @@ TEST(ConfigErrors, UnknownPresetListsPresets) {
   EXPECT_NE(what(e).find("unknown preset; available presets: "), std::string::npos) << what(e);
   EXPECT_NE(what(e).find("physical"), std::string::npos) << what(e);
   EXPECT_NE(what(e).find("thesis"), std::string::npos) << what(e);
+  // A name longer than the file system allows is an unknown preset too, not a filesystem_error.
+  const std::string too_long(300, 'a');
+  EXPECT_EQ(config_error([&] { load_ao_config(too_long, {}, kConfigDir); }).key(), too_long);
+  EXPECT_EQ(config_error([&] { load_ao_config(too_long + ".toml", {}, kConfigDir); }).key(), too_long + ".toml");
 
   // In a directory of our own the list is exact.
   const std::string dir = std::filesystem::path(write_temp("", "b.toml")).parent_path().string();

@@ -112,6 +112,15 @@ TEST(TrainConfigErrors, UnknownPresets) {
   expect_override_error("env.preset=thesiss", "env.preset", {"unknown AO preset", "physical, thesis"});
   expect_file_error("[env]\npreset = \"hcipy\"\n", "env.preset", {"unknown AO preset"});
   expect_file_error("[env]\npreset = 5\n", "env.preset", {"expected a string"});
+  // A name the file system refuses (longer than NAME_MAX; found by the train_config fuzzer, where
+  // std::filesystem threw instead) is an unknown preset or file like any other.
+  const std::string too_long(300, 'a');
+  expect_override_error("env.preset=" + too_long, "env.preset", {"unknown AO preset"});
+  expect_error([&] { load_train_config(too_long, {}, kConfigDir); }, too_long, {"unknown training preset"});
+  expect_error([&] { load_train_config("ao/" + too_long + "/sapps", {}, kConfigDir); }, "ao/" + too_long + "/sapps",
+               {"unknown training preset"});
+  expect_error([&] { load_train_config(too_long + ".toml", {}, kConfigDir); }, too_long + ".toml",
+               {"no such config file"});
 }
 
 TEST(TrainConfigErrors, MalformedInput) {

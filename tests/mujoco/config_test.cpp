@@ -65,6 +65,9 @@ TEST(MujocoConfig, BadValuesNameTheKey) {
   EXPECT_NE(key_of([] { load("mujoco/walker2d", {"mujoco.healthy_z_min=3"}); }).find("must be <= mujoco.healthy_z_max"),
             std::string::npos);
   EXPECT_NE(key_of([] { load("mujoco/humanoid"); }).find("unknown MuJoCo preset; available: "), std::string::npos);
+  // Longer than NAME_MAX: refused as unknown, not a std::filesystem exception.
+  EXPECT_NE(key_of([] { load("mujoco/" + std::string(300, 'a')); }).find("unknown MuJoCo preset"), std::string::npos);
+  EXPECT_NE(key_of([] { load(std::string(300, 'a') + ".toml"); }).find("no such config file"), std::string::npos);
 }
 
 TEST(MujocoConfig, TomlRoundTrips) {

@@ -40,6 +40,7 @@ TEST(QuadcopterConfig, BadValuesNameTheKey) {
   EXPECT_NE(error_of({"quadcopter.radio_latency=0.2"}).find("must be in [0, quadcopter.dt)"), std::string::npos);
   EXPECT_NE(error_of({"quadcopter.target_hieght=1"}).find("did you mean quadcopter.target_height?"), std::string::npos);
   EXPECT_NE(error_of({}, "quadcopter/nope").find("no such quadcopter preset"), std::string::npos);
+  EXPECT_NE(error_of({}, "quadcopter/" + std::string(300, 'a')).find("no such quadcopter preset"), std::string::npos);
 }
 
 TEST(QuadcopterConfig, TomlRoundTrips) {
