@@ -88,6 +88,7 @@ class Adam {
         }
       }
     });
+    bump_versions();
     return norm;
   }
 
@@ -116,6 +117,7 @@ class Adam {
                     size_t(p.numel()), a);
       }
     }
+    bump_versions();
     return norm;
   }
 
@@ -143,6 +145,15 @@ class Adam {
   }
 
  private:
+  // The update writes through data_ptr, which LibTorch does not see: bump each updated parameter's
+  // version counter as an in-place op would, so that whatever keys on it (autograd's saved-tensor
+  // check, rl/relu_jacobian_norm's GramCache) knows the weights changed.
+  void bump_versions() {
+    for (const Group& g : groups_)
+      for (const torch::Tensor& p : g.params)
+        if (p.grad().defined()) p.unsafeGetTensorImpl()->bump_version();
+  }
+
   // Archive keys m0, v0, m1, ... (built by append: GCC 12 warns falsely on "m" + std::to_string).
   static std::string key(char moment, size_t i) {
     std::string k(1, moment);

@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "rl/relu_jacobian_norm.hpp"
 
 namespace sapps {
 
@@ -74,14 +73,15 @@ torch::Tensor TrunkImpl::forward(const torch::Tensor& state, torch::Tensor* k) {
                                      1);
   if (!lipsnet) return combiner->forward(x);
   torch::Tensor f;  // f(x), from the same pass whose masks give ‖∂f/∂x‖_F
-  const torch::Tensor jac = relu_mlp_jacobian_frobenius(combiner, x, &f).unsqueeze(1);
+  const torch::Tensor jac = relu_mlp_jacobian_frobenius(combiner, x, &f, &combiner_gram).unsqueeze(1);
   const torch::Tensor kx = global_k ? torch::nn::functional::softplus(k_param).expand({x.size(0), 1})
                                     : torch::nn::functional::softplus(k_out->forward(k_net->forward(x)));
   if (k) *k = kx;
   return torch::tanh(kx * f / (jac + lips_eps));
 }
 
-torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value) {
+torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value,
+                                          GramCache* gram) {
   if (f->layers.empty()) throw InputError("jacobian: empty network");
   std::vector<torch::Tensor> weights, masks;
   torch::Tensor h = x;
@@ -92,7 +92,7 @@ torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tens
     h = torch::relu(z);
   }
   if (value) *value = h;
-  return torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks).clamp_min(1e-30));
+  return torch::sqrt(relu_mlp_jacobian_sq_norm(weights, masks, gram).clamp_min(1e-30));
 }
 
 ActorCriticImpl::ActorCriticImpl(const NetworkConfig& n, const RegulariserConfig& reg, const LipsNetConfig& lips,

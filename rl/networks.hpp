@@ -11,6 +11,7 @@
 #include <torch/torch.h>
 
 #include "rl/ppo_config.hpp"
+#include "rl/relu_jacobian_norm.hpp"
 
 namespace sapps {
 
@@ -47,6 +48,7 @@ struct TrunkImpl : torch::nn::Module {
   torch::Tensor k_param;            // LipsNet-G: K = softplus(k_param)
   DenseStack k_net{nullptr};        // LipsNet-L: hidden Tanh layers ...
   torch::nn::Linear k_out{nullptr}; // ... and a Softplus output
+  GramCache combiner_gram;          // the combiner's W1 W1ᵀ, for the passes without gradient
   int features_ = 0;
 };
 TORCH_MODULE(Trunk);
@@ -54,7 +56,9 @@ TORCH_MODULE(Trunk);
 // ‖∂f/∂x‖_F per sample for a ReLU DenseStack f, in closed form on the active units
 // (rl/relu_jacobian_norm.hpp). Differentiable in the weights (the masks are constants).
 // With `value`, f(x) of the same pass too.
-torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value = nullptr);
+// With `gram`, W1 W1ᵀ is reused from it while W1 is unchanged (the passes without gradient).
+torch::Tensor relu_mlp_jacobian_frobenius(const DenseStack& f, const torch::Tensor& x, torch::Tensor* value = nullptr,
+                                          GramCache* gram = nullptr);
 
 struct ActorCriticImpl : torch::nn::Module {
   ActorCriticImpl(const NetworkConfig& net, const RegulariserConfig& reg, const LipsNetConfig& lips,

@@ -340,16 +340,36 @@ struct JacobianSqNorm : torch::autograd::Function<JacobianSqNorm> {
 
 }  // namespace
 
+torch::Tensor GramCache::find(const torch::Tensor& w1) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (w1.unsafeGetTensorImpl() != weight_ || w1.data_ptr() != data_ || w1._version() != version_) return {};
+  return g_;
+}
+
+void GramCache::store(const torch::Tensor& w1, const torch::Tensor& g) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  weight_ = w1.unsafeGetTensorImpl();
+  data_ = w1.data_ptr();
+  version_ = w1._version();
+  g_ = g.detach();
+}
+
 torch::Tensor relu_mlp_jacobian_sq_norm(const std::vector<torch::Tensor>& weights,
-                                        const std::vector<torch::Tensor>& masks) {
+                                        const std::vector<torch::Tensor>& masks, GramCache* cache) {
   if (weights.empty() || weights.size() != masks.size())
     throw InputError("relu_mlp_jacobian_sq_norm: one mask per layer");
-  const torch::Tensor g0 = torch::matmul(weights[0], weights[0].t());
-  const torch::Tensor g = 0.5 * (g0 + g0.t());  // exactly symmetric: d/dQ = 2 Q G
+  const bool grad = torch::GradMode::is_enabled();
+  torch::Tensor g;
+  if (cache && !(grad && weights[0].requires_grad())) g = cache->find(weights[0]);
+  if (!g.defined()) {
+    const torch::Tensor g0 = torch::matmul(weights[0], weights[0].t());
+    g = 0.5 * (g0 + g0.t());  // exactly symmetric: d/dQ = 2 Q G
+    if (cache) cache->store(weights[0], g);
+  }
   std::vector<torch::Tensor> inputs{g};
   for (size_t k = 1; k < weights.size(); ++k) inputs.push_back(weights[k]);
   bool keep = false;
-  if (torch::GradMode::is_enabled())
+  if (grad)
     for (const auto& w : weights) keep = keep || w.requires_grad();
   for (const auto& m : masks) inputs.push_back(m.detach());
   return JacobianSqNorm::apply(at::TensorList(inputs), int64_t(weights.size()), keep);

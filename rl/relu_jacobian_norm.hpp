@@ -10,14 +10,34 @@
 // of Q. The masks are constants (their derivative is zero almost everywhere).
 #include <torch/torch.h>
 
+#include <cstdint>
+#include <mutex>
 #include <vector>
 
 namespace sapps {
 
+// G = W1 W1ᵀ (symmetrised) of the last weight version seen: the rollout's passes, the old
+// log-probabilities' and the fluctuation measure's μ(s′) run on weights that the loss pass already
+// squared (640 → 213 for the AO combiner: 58 MFLOP a call). Keyed by the weight tensor, its storage
+// and its version counter (an optimiser step or a load bumps it); safe for shards on two threads.
+class GramCache {
+ public:
+  torch::Tensor find(const torch::Tensor& w1) const;  // undefined if w1 changed since the last store
+  void store(const torch::Tensor& w1, const torch::Tensor& g);
+
+ private:
+  mutable std::mutex mutex_;
+  const void* weight_ = nullptr;
+  const void* data_ = nullptr;
+  int64_t version_ = -1;
+  torch::Tensor g_;
+};
+
 // weights: W1 … Wn (Wk: Fk × Fk−1); masks: the pre-activation masks of every layer (B × Fk, any
 // dtype, nonzero = active). Returns B values of ‖J‖_F², differentiable in every Wk (also W1, through
-// G). float32 and float64.
+// G). float32 and float64. With a cache, G is taken from it when W1 needs no gradient and is
+// unchanged, and stored in it when computed.
 torch::Tensor relu_mlp_jacobian_sq_norm(const std::vector<torch::Tensor>& weights,
-                                        const std::vector<torch::Tensor>& masks);
+                                        const std::vector<torch::Tensor>& masks, GramCache* cache = nullptr);
 
 }  // namespace sapps

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include "core/thread_pool.hpp"
 #include "rl/adam.hpp"
 
 namespace sapps {
@@ -38,6 +39,22 @@ void expect_same_as_torch(double clip, double lr_b) {
 
 TEST(Adam, MatchesTorchWithoutClip) { expect_same_as_torch(0.0, 1e-2); }
 TEST(Adam, MatchesTorchWithTheNormClipAndTwoLearningRates) { expect_same_as_torch(0.5, 3e-3); }
+
+// The update writes through data_ptr; it must still bump the version counter of every parameter it
+// changed, as an in-place op would (LipsNet's Gram cache keys on it), and leave the others alone.
+TEST(Adam, AStepBumpsTheVersionOfTheParametersItChanged) {
+  torch::Tensor p = torch::ones({4}).requires_grad_(), q = torch::ones({3}).requires_grad_();
+  Adam a({{{p, q}, 0.1}});
+  ThreadPool pool(2);
+  for (int parts : {1, 2}) {
+    a.zero_grad();
+    (p * p).sum().backward();  // q has no gradient
+    const int64_t vp = p._version(), vq = q._version();
+    if (parts == 1) a.step(0); else a.step(0, pool);
+    EXPECT_GT(p._version(), vp) << parts << " part(s)";
+    EXPECT_EQ(q._version(), vq) << parts << " part(s)";
+  }
+}
 
 TEST(Adam, StateRoundTripsThroughAnArchive) {
   torch::Tensor p = torch::ones({4}).requires_grad_();

@@ -197,6 +197,30 @@ TEST(LipsNet, ActiveUnitJacobianNormWithoutGradient) {
   EXPECT_EQ((with.detach() - without).abs().max().item<double>(), 0.0);
 }
 
+// The Gram cache: a pass without gradient reuses W1 W1ᵀ from the last pass on the same weights
+// (bit for bit what it would compute), and a changed W1 (an optimiser step, in place) is squared anew.
+TEST(LipsNet, GramCacheIsReusedOnlyForTheSameWeights) {
+  torch::manual_seed(9);
+  DenseStack f(std::vector<int>{10, 8, 8, 6}, "relu");
+  f->to(torch::kFloat64);
+  const torch::Tensor x = torch::randn({5, 10}, torch::kFloat64);
+  GramCache cache;
+  const torch::Tensor with_grad = relu_mlp_jacobian_frobenius(f, x, nullptr, &cache);  // stores G
+  ASSERT_TRUE(cache.find(f->layers[0]->weight).defined());
+  torch::NoGradGuard ng;
+  EXPECT_EQ((relu_mlp_jacobian_frobenius(f, x, nullptr, &cache) - with_grad.detach()).abs().max().item<double>(), 0.0);
+  f->layers[0]->weight.mul_(1.5);  // what Adam's in-place step does to the version counter
+  EXPECT_FALSE(cache.find(f->layers[0]->weight).defined());
+  const torch::Tensor fresh = relu_mlp_jacobian_frobenius(f, x);
+  const torch::Tensor cached = relu_mlp_jacobian_frobenius(f, x, nullptr, &cache);
+  EXPECT_GT((fresh - with_grad.detach()).abs().max().item<double>(), 1e-3);  // the change shows
+  EXPECT_EQ((cached - fresh).abs().max().item<double>(), 0.0);
+  // Another network's weights of the same shape do not hit this cache.
+  DenseStack other(std::vector<int>{10, 8, 8, 6}, "relu");
+  other->to(torch::kFloat64);
+  EXPECT_FALSE(cache.find(other->layers[0]->weight).defined());
+}
+
 TEST(LipsNet, KRegulariser) {
   const torch::Tensor k = torch::tensor({1.0, 2.0, 3.0}, torch::kFloat64);
   EXPECT_NEAR(lipsnet_k_term(k, 0.1).item<double>(), 0.1 * 14.0 / 3.0, 1e-15);
