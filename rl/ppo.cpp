@@ -4,21 +4,15 @@
 #include "rl/ppo.hpp"
 
 #include <c10/core/InferenceMode.h>
-#include <dlfcn.h>
-#include <fcntl.h>
 #include <torch/torch.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <numeric>
 #include <tuple>
-#include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
@@ -30,8 +24,9 @@
 #include "rl/learner_shards.hpp"
 #include "rl/networks.hpp"
 #include "rl/regularisers.hpp"
-#include "rl/torch_util.hpp"
+#include "rl/replay_log.hpp"
 #include "rl/running_mean_std.hpp"
+#include "rl/torch_util.hpp"
 
 namespace sapps {
 
@@ -166,55 +161,6 @@ int64_t read_i64(torch::serialize::InputArchive& in, const std::string& key) {
   torch::Tensor t;
   in.read(key, t);
   return t.item<int64_t>();
-}
-
-// Appends the actions sent to the training envs; a resumed run replays them.
-class ReplayLog {
- public:
-  ReplayLog() = default;
-  ReplayLog(const std::string& path, int64_t keep_bytes) : path_(path) {
-    // Keep exactly what the checkpoint knew about; a killed run may have written more.
-    if (keep_bytes >= 0) {
-      if (::truncate(path.c_str(), keep_bytes) != 0)
-        throw FileError(path + ": " + "cannot truncate the replay log to " + std::to_string(keep_bytes) + " bytes");
-    }
-    file_ = std::fopen(path.c_str(), keep_bytes >= 0 ? "ab" : "wb");
-    if (!file_) throw FileError(path + ": " + "cannot open the replay log for writing");
-  }
-  ~ReplayLog() {
-    if (file_) std::fclose(file_);
-  }
-  ReplayLog(const ReplayLog&) = delete;
-  ReplayLog& operator=(ReplayLog&& o) noexcept {
-    std::swap(file_, o.file_);
-    std::swap(path_, o.path_);
-    return *this;
-  }
-  void append(const std::vector<double>& actions) {
-    if (!file_) return;
-    if (std::fwrite(actions.data(), sizeof(double), actions.size(), file_) != actions.size())
-      throw FileError(path_ + ": " + "write failed");
-  }
-  // Durable length, recorded in the checkpoint.
-  int64_t sync() {
-    if (!file_) return 0;
-    std::fflush(file_);
-    ::fsync(fileno(file_));
-    return int64_t(std::ftell(file_));
-  }
-
- private:
-  std::string path_;
-  FILE* file_ = nullptr;
-};
-
-std::vector<double> read_replay(const std::string& path, int64_t bytes) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw FileError(path + ": " + "replay log missing");
-  std::vector<double> v(size_t(bytes) / sizeof(double));
-  f.read(reinterpret_cast<char*>(v.data()), std::streamsize(v.size() * sizeof(double)));
-  if (int64_t(f.gcount()) != bytes) throw FileError(path + ": " + "replay log shorter than the checkpoint says");
-  return v;
 }
 
 class ModelPolicy : public PolicyView {
