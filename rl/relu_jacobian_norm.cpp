@@ -190,6 +190,30 @@ void scatter_add<float>(float* a, int64_t ld, const int64_t* rows, int64_t nr, c
   }
 }
 
+// Σ a[i]·b[i] in double. float: four AVX2 chains of four doubles (one running sum was latency-bound:
+// a twentieth of a LipsNet training run).
+template <class T>
+double dot_in_double(const T* a, const T* b, int64_t n) {
+  double sum = 0;
+  for (int64_t i = 0; i < n; ++i) sum += double(a[i]) * double(b[i]);
+  return sum;
+}
+
+template <>
+double dot_in_double<float>(const float* a, const float* b, int64_t n) {
+  __m256d acc[4] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()};
+  int64_t i = 0;
+  for (; i + 16 <= n; i += 16)
+    for (int c = 0; c < 4; ++c)
+      acc[c] = _mm256_fmadd_pd(_mm256_cvtps_pd(_mm_loadu_ps(a + i + 4 * c)), _mm256_cvtps_pd(_mm_loadu_ps(b + i + 4 * c)),
+                               acc[c]);
+  alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, _mm256_add_pd(_mm256_add_pd(acc[0], acc[1]), _mm256_add_pd(acc[2], acc[3])));
+  double sum = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+  for (; i < n; ++i) sum += double(a[i]) * double(b[i]);
+  return sum;
+}
+
 // Sample b's forward: fills its buffer and returns ‖J‖_F².
 template <class T>
 T sample_forward(const ActiveSets& s, int64_t b, const std::vector<const T*>& w, const std::vector<int64_t>& fan_in,
@@ -222,9 +246,7 @@ T sample_forward(const ActiveSets& s, int64_t b, const std::vector<const T*>& w,
   gather(g, f1, u1, a1, u1, a1, s.bits(b, 0), scratch.data());
   gemm(false, false, an, a1, a1, p[size_t(L - 1)], scratch.data(), qg);
   const T* q = p[size_t(L - 1)];
-  double sq = 0;
-  for (int64_t i = 0; i < an * a1; ++i) sq += double(qg[i]) * double(q[i]);
-  return T(sq);
+  return T(dot_in_double(qg, q, an * a1));
 }
 
 // Sample b's backward with upstream gradient `up`: adds to dG and dW_k (k = 2…n).
