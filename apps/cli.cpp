@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "envs/ao_config_io.hpp"
+#include "exp/train_config_io.hpp"
 
 namespace sapps::cli {
 
@@ -24,13 +25,22 @@ std::string config_dir() {
   return SAPPS_CONFIG_DIR;
 }
 
-void add_config_options(CLI::App* app, ConfigOptions& options) {
-  app->add_option("--config", options.config, "preset name (configs/NAME.toml; bench env also takes mujoco/TASK and quadcopter/hover) or path to a TOML file")
+void add_config_options(CLI::App* app, ConfigOptions& options, const std::string& also) {
+  app->add_option("--config", options.config,
+                  "an AO env preset (configs/NAME.toml, e.g. thesis) or an AO training preset whose env it takes "
+                  "(e.g. ao/v50/sapps), or a .toml file of either" + also)
       ->capture_default_str();
   app->add_option("--set", options.sets, "override a key: --set section.key=value (repeatable)");
 }
 
-AoConfig load_config(const ConfigOptions& options) { return load_ao_config(options.config, options.sets, config_dir()); }
+AoConfig load_config(const ConfigOptions& options) {
+  if (!names_training_config(options.config, config_dir()))
+    return load_ao_config(options.config, options.sets, config_dir());
+  const TrainConfig t = load_train_config(options.config, options.sets, config_dir());
+  if (t.env.kind != "ao")
+    throw ConfigError(options.config, "a training config of env.kind " + t.env.kind + "; this command takes an AO env");
+  return t.ao;
+}
 
 std::unique_ptr<AoEnv> make_reset_env(const AoConfig& config) {
   auto env = AoEnv::create(std::make_shared<const AoSystem>(config), 0, uint64_t(config.sim.seed));

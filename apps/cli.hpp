@@ -17,11 +17,13 @@ struct ConfigOptions {
   std::string config = "thesis";
   std::vector<std::string> sets;
 };
-// Adds --config and repeated --set to a subcommand.
-void add_config_options(CLI::App* app, ConfigOptions& options);
+// Adds --config (an AO env: its preset, or a training preset's env; `also` names further kinds the
+// command takes) and repeated --set to a subcommand.
+void add_config_options(CLI::App* app, ConfigOptions& options, const std::string& also = "");
 // The running sapps executable (sweeps and tuning start more of it).
 std::string this_binary();
-// Loads the preset or file with the overrides applied (throws ConfigError).
+// Loads the AO config of an AO preset, or of a training preset or file (names_training_config) with
+// env.kind = ao, with the overrides applied (throws ConfigError).
 AoConfig load_config(const ConfigOptions& options);
 std::string config_dir();
 

@@ -25,7 +25,7 @@ void add_bench_commands(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "speed measurements");
   bench->require_subcommand(1);
   auto* env_cmd = bench->add_subcommand("env", "microseconds per env.step, one thread");
-  add_config_options(env_cmd, o->config);
+  add_config_options(env_cmd, o->config, "; also mujoco/TASK and quadcopter/NAME env presets");
   env_cmd->add_option("--steps", o->steps, "timed steps")->capture_default_str();
   env_cmd->add_option("--warmup", o->warmup, "untimed steps first")->capture_default_str();
   env_cmd->callback([o] {

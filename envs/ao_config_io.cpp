@@ -9,6 +9,7 @@
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
 #include "core/file_probe.hpp"
+#include "core/preset_file.hpp"
 
 namespace sapps {
 namespace {
@@ -142,19 +143,13 @@ AoConfig load_ao_config(const std::string& name_or_file, const std::vector<std::
                         const std::string& config_dir) {
   AoConfig config;
   if (!name_or_file.empty()) {
-    const bool is_path = name_or_file.find('/') != std::string::npos ||
-                         (name_or_file.size() > 5 && name_or_file.ends_with(".toml"));
-    std::string file = name_or_file;
-    if (!is_path) {
-      file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
-      if (!names_regular_file(file)) {
-        std::string list;
-        for (const std::string& p : ao_config_presets(config_dir)) list += (list.empty() ? "" : ", ") + p;
-        throw ConfigError(name_or_file, "unknown preset; available presets: " + (list.empty() ? "(none)" : list) +
-                                            " (the .toml files in " + config_dir + ")");
-      }
-    } else if (!names_regular_file(file)) {
-      throw ConfigError(file, "no such config file");
+    const std::string file = preset_file(name_or_file, config_dir);
+    if (!names_regular_file(file)) {
+      if (is_config_path(name_or_file)) throw ConfigError(file, "no such config file");
+      std::string list;
+      for (const std::string& p : ao_config_presets(config_dir)) list += (list.empty() ? "" : ", ") + p;
+      throw ConfigError(name_or_file, "unknown preset; available presets: " + (list.empty() ? "(none)" : list) +
+                                          " (the .toml files in " + config_dir + ")");
     }
     ao_config_registry().apply_file(config, file);
   }

@@ -17,7 +17,7 @@ namespace sapps {
 
 // Loads a configuration:
 //  - name_or_file: a preset name ("thesis", "physical": config_dir/NAME.toml), or a path to a
-//    .toml file (anything that ends in ".toml" or contains '/'), or "" for the struct defaults;
+//    .toml file (anything that ends in ".toml": core/preset_file.hpp), or "" for the struct defaults;
 //  - every key in the file must be a registry key of the right type and in range; keys the file
 //    leaves out keep the struct defaults;
 //  - then the overrides "section.name=value" are applied in order (apply_override);

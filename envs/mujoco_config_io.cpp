@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "core/file_probe.hpp"
+#include "core/preset_file.hpp"
 
 namespace sapps {
 namespace {
@@ -43,12 +44,9 @@ std::vector<ConfigKey<MujocoConfig>> mujoco_keys() {
 #undef KEY
 
 std::string resolve(const std::string& name_or_file, const std::string& config_dir) {
-  if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
-    if (!names_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
-    return name_or_file;
-  }
-  const std::string file = (std::filesystem::path(config_dir) / (name_or_file + ".toml")).string();
+  const std::string file = preset_file(name_or_file, config_dir);
   if (!names_regular_file(file)) {
+    if (is_config_path(name_or_file)) throw ConfigError(name_or_file, "no such config file");
     std::string list;
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "mujoco", ec))

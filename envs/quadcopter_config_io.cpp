@@ -1,10 +1,10 @@
 #include "envs/quadcopter_config_io.hpp"
 
-#include <filesystem>
 #include <sstream>
 
 #include "core/error.hpp"
 #include "core/file_probe.hpp"
+#include "core/preset_file.hpp"
 
 namespace sapps {
 namespace {
@@ -62,8 +62,7 @@ QuadcopterConfig load_quadcopter_config(const std::string& name_or_file, const s
                                         const std::string& config_dir) {
   QuadcopterConfig c;
   if (!name_or_file.empty()) {
-    std::string file = name_or_file;
-    if (!(file.size() > 5 && file.ends_with(".toml"))) file = (std::filesystem::path(config_dir) / (file + ".toml")).string();
+    const std::string file = preset_file(name_or_file, config_dir);
     if (!names_regular_file(file))
       throw ConfigError(name_or_file, "no such quadcopter preset or file (the presets are configs/quadcopter/*.toml without [train])");
     quadcopter_config_registry().apply_file(c, file);

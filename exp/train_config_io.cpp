@@ -11,6 +11,7 @@
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
 #include "core/file_probe.hpp"
+#include "core/preset_file.hpp"
 #include "envs/ao_config_io.hpp"
 #include "envs/mujoco_config_io.hpp"
 #include "envs/quadcopter_config_io.hpp"
@@ -187,11 +188,11 @@ struct ResolvedPreset {
 // Preset name → file; a name ending in ".toml" is a path.
 ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& config_dir) {
   namespace fs = std::filesystem;
-  if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) {
-    if (!names_regular_file(name_or_file)) throw ConfigError(name_or_file, "no such config file");
-    return {name_or_file, ""};
+  const std::string file = preset_file(name_or_file, config_dir);
+  if (is_config_path(name_or_file)) {
+    if (!names_regular_file(file)) throw ConfigError(name_or_file, "no such config file");
+    return {file, ""};
   }
-  const std::string file = (fs::path(config_dir) / (name_or_file + ".toml")).string();
   if (names_regular_file(file) && fs::path(file).filename() != kExperimentFile) return {file, ""};
   const fs::path name(name_or_file);
   const fs::path experiment = fs::path(config_dir) / name.parent_path() / kExperimentFile;
@@ -203,10 +204,9 @@ ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& 
                                       config_dir + "/*/, and each experiment.toml's methods)");
 }
 
-// The same rule as load_ao_config: a name without '/' and not ending in ".toml" is a preset of config_dir.
+// The rule of core/preset_file.hpp, as load_ao_config applies it (a missing path is its error).
 void require_ao_preset(const std::string& preset, const std::string& config_dir) {
-  const bool is_path = preset.find('/') != std::string::npos || (preset.size() > 5 && preset.ends_with(".toml"));
-  if (is_path || names_regular_file(std::filesystem::path(config_dir) / (preset + ".toml"))) return;
+  if (is_config_path(preset) || names_regular_file(preset_file(preset, config_dir))) return;
   throw ConfigError("env.preset", "unknown AO preset " + toml_quote(preset) + "; available presets: " +
                                       preset_list(ao_config_presets(config_dir)) + " (the .toml files in " + config_dir + ")");
 }
@@ -240,6 +240,14 @@ std::vector<std::string> train_config_presets(const std::string& config_dir) {
   }
   std::sort(names.begin(), names.end());
   return names;
+}
+
+bool names_training_config(const std::string& name_or_file, const std::string& config_dir) {
+  try {
+    return has_train_section(resolve_file(name_or_file, config_dir).file);
+  } catch (const ConfigError&) {
+    return false;  // not a training preset or file (perhaps an env preset)
+  }
 }
 
 std::vector<std::string> train_config_keys() { return own_registry().names(); }

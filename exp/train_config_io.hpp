@@ -46,6 +46,11 @@ std::string train_config_reference_markdown();
 // presets (ao_config_presets); configs/mujoco/<task>.toml are MuJoCo env presets.
 std::vector<std::string> train_config_presets(const std::string& config_dir);
 
+// Whether name_or_file is a training preset or a training file (one with a [train] section), by the
+// rule of load_train_config: the commands that take an env (sapps env, bench env, baseline, render)
+// accept one and use its env.
+bool names_training_config(const std::string& name_or_file, const std::string& config_dir);
+
 // TrainConfig's own registry keys in table order ("env.preset", ...); the AO keys are ao_config_keys().
 std::vector<std::string> train_config_keys();
 

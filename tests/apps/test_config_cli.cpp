@@ -40,4 +40,27 @@ TEST(ConfigCli, ABadKeyIsRefusedNamingIt) {
   EXPECT_EQ(missing.code, 2) << missing.out;
 }
 
+
+// One --config rule (issue 14): the env commands take a training preset too and use its env — the
+// same env as its AO preset with the experiment's AO keys set by hand — and refuse one of another kind.
+TEST(ConfigCli, EnvCommandsTakeATrainingPresetsEnv) {
+  const auto from_training = run_cli("env probe --config ao/quasi_static_dr0_2/ppo --flat");
+  ASSERT_EQ(from_training.code, 0) << from_training.out;
+  const auto by_hand = run_cli(
+      "env probe --config thesis --set sim.precision=float32 --set sim.seed=11 --set atmosphere.r0=0.25 "
+      "--set episode.flat_mirror_at_reset=true --flat");
+  ASSERT_EQ(by_hand.code, 0) << by_hand.out;
+  EXPECT_EQ(from_training.last.dump(), by_hand.last.dump());
+  const auto thesis = run_cli("env probe --config thesis --flat");
+  EXPECT_NE(from_training.last["coupling"], thesis.last["coupling"]);  // r0 = 0.25 m did arrive
+  // --set applies to the training config's env as it would to the training run.
+  const auto overridden = run_cli("env probe --config ao/quasi_static_dr0_2/ppo --set atmosphere.r0=0.10 --flat");
+  ASSERT_EQ(overridden.code, 0) << overridden.out;
+  EXPECT_NE(overridden.last["coupling"], from_training.last["coupling"]);
+  const auto mujoco = run_cli("env probe --config mujoco/walker2d/ppo --flat");
+  EXPECT_EQ(mujoco.code, 2) << mujoco.out;
+  EXPECT_EQ(mujoco.last.value("key", ""), "mujoco/walker2d/ppo") << mujoco.out;
+  EXPECT_NE(mujoco.last.value("error", "").find("env.kind mujoco"), std::string::npos) << mujoco.out;
+}
+
 }  // namespace
