@@ -9,6 +9,7 @@
 #include "envs/ao_config.hpp"
 #include "envs/mujoco_config.hpp"
 #include "envs/quadcopter_config.hpp"
+#include "rl/offpolicy_config.hpp"
 #include "rl/ppo_config.hpp"
 
 namespace sapps {
@@ -42,34 +43,8 @@ struct TrainConfig {
   CapsConfig caps;
   LipsNetConfig lipsnet;
   // The off-policy algorithms (train.algorithm = sac | td3 | ddpg; rl/offpolicy.hpp), CleanRL's defaults.
-  struct OffPolicy {
-    int hidden = 256;                 // width of each hidden layer of the actor and the Q networks
-    int hidden_layers = 2;
-    std::string activation = "relu";
-    double actor_lr = 3e-4;
-    double critic_lr = 1e-3;
-    double gamma = 0.99;
-    double tau = 0.005;
-    int batch_size = 256;
-    int64_t buffer_size = 1'000'000;
-    int64_t learning_starts = 5000;
-    int train_frequency = 1;
-    int gradient_steps = 1;
-    std::string exploration_noise = "gaussian";
-    double exploration_sigma = 0.1;
-    double ou_theta = 0.15;
-    bool ou_reset_on_episode_end = true;
-    int policy_delay = 2;
-    double target_noise = 0.2;
-    double target_noise_clip = 0.5;
-    bool sac_autotune = true;
-    double sac_alpha_init = 1.0;
-    double sac_alpha_lr = 1e-3;
-    bool sac_target_entropy_auto = true;  // −action_dim
-    double sac_target_entropy = 0.0;      // used when sac_target_entropy_auto = false
-    double sac_alpha_floor = 0.0;
-    double sac_log_std_min = -5.0, sac_log_std_max = 2.0;
-  } offpolicy;
+  OffPolicyConfig offpolicy;
+
   struct Train {
     std::string algorithm = "ppo";    // ppo | sac | td3 | ddpg
     int64_t total_steps = 3'840'000;  // env steps (1200 epochs × 3200 in the thesis)

@@ -177,33 +177,8 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
 }
 
 OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed) {
-  const TrainConfig::OffPolicy& o = c.offpolicy;
   OffPolicyRun r;
-  r.hidden.assign(size_t(o.hidden_layers), o.hidden);
-  r.activation = o.activation;
-  r.actor_lr = o.actor_lr;
-  r.critic_lr = o.critic_lr;
-  r.gamma = o.gamma;
-  r.tau = o.tau;
-  r.batch_size = o.batch_size;
-  r.buffer_size = o.buffer_size;
-  r.learning_starts = o.learning_starts;
-  r.train_frequency = o.train_frequency;
-  r.gradient_steps = o.gradient_steps;
-  r.exploration_noise = o.exploration_noise;
-  r.exploration_sigma = o.exploration_sigma;
-  r.ou_theta = o.ou_theta;
-  r.ou_reset_on_episode_end = o.ou_reset_on_episode_end;
-  r.policy_delay = o.policy_delay;
-  r.target_noise = o.target_noise;
-  r.target_noise_clip = o.target_noise_clip;
-  r.sac_autotune = o.sac_autotune;
-  r.sac_alpha_init = o.sac_alpha_init;
-  r.sac_alpha_lr = o.sac_alpha_lr;
-  r.sac_target_entropy = o.sac_target_entropy_auto ? std::numeric_limits<double>::quiet_NaN() : o.sac_target_entropy;
-  r.sac_alpha_floor = o.sac_alpha_floor;
-  r.sac_log_std_min = o.sac_log_std_min;
-  r.sac_log_std_max = o.sac_log_std_max;
+  r.offpolicy = c.offpolicy;
   r.regulariser = c.regulariser;
   r.sapps = c.sapps;
   r.caps = c.caps;

@@ -18,12 +18,12 @@ class Ddpg : public OffPolicyAgent {
         rng_(rng),
         A_(A),
         bounds_(action_space),
-        actor_(S, A, run.hidden, run.activation, bounds_),
-        actor_target_(S, A, run.hidden, run.activation, bounds_),
-        q_(S, A, run.hidden, run.activation),
-        q_target_(S, A, run.hidden, run.activation),
-        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.actor_lr)),
-        q_opt_(q_->parameters(), torch::optim::AdamOptions(run.critic_lr)),
+        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
+        actor_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
+        q_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
+        q_opt_(q_->parameters(), torch::optim::AdamOptions(run.offpolicy.critic_lr)),
         ou_(size_t(N) * A, 0.0) {
     hard_update(*actor_target_, *actor_);
     hard_update(*q_target_, *q_);
@@ -40,16 +40,16 @@ class Ddpg : public OffPolicyAgent {
       c10::InferenceMode guard;
       to_doubles(actor_->forward(states_tensor(states, n)), actions);
     }
-    const bool ou = run_.exploration_noise == "ou";
+    const bool ou = run_.offpolicy.exploration_noise == "ou";
     const float* scale = bounds_.scale.data_ptr<float>();
     const float* low = bounds_.low.data_ptr<float>();
     const float* high = bounds_.high.data_ptr<float>();
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < A_; ++j) {
-        double noise = run_.exploration_sigma * rng_.normal();
+        double noise = run_.offpolicy.exploration_sigma * rng_.normal();
         if (ou) {
           double& x = ou_[size_t(i) * A_ + j];
-          x += -run_.ou_theta * x + noise;
+          x += -run_.offpolicy.ou_theta * x + noise;
           noise = x;
         }
         double& a = actions[size_t(i) * A_ + j];
@@ -58,7 +58,7 @@ class Ddpg : public OffPolicyAgent {
   }
 
   void episode_ended(int env) override {
-    if (run_.ou_reset_on_episode_end) std::fill_n(ou_.begin() + size_t(env) * A_, A_, 0.0);
+    if (run_.offpolicy.ou_reset_on_episode_end) std::fill_n(ou_.begin() + size_t(env) * A_, A_, 0.0);
   }
 
   void update(const Batch& b, LossLog& log) override {
@@ -66,7 +66,7 @@ class Ddpg : public OffPolicyAgent {
     torch::Tensor y;
     {
       torch::NoGradGuard ng;
-      y = td_target(b.r, b.terminated, q_target_->forward(b.s2, actor_target_->forward(b.s2)), run_.gamma);
+      y = td_target(b.r, b.terminated, q_target_->forward(b.s2, actor_target_->forward(b.s2)), run_.offpolicy.gamma);
     }
     const torch::Tensor q = q_->forward(b.s, b.a);
     const torch::Tensor loss_q = torch::mse_loss(q, y);
@@ -82,8 +82,8 @@ class Ddpg : public OffPolicyAgent {
     loss_actor.backward();  // also leaves gradients in Q; q_opt_.zero_grad() clears them
     actor_opt_.step();
 
-    polyak_update(*actor_target_, *actor_, run_.tau);
-    polyak_update(*q_target_, *q_, run_.tau);
+    polyak_update(*actor_target_, *actor_, run_.offpolicy.tau);
+    polyak_update(*q_target_, *q_, run_.offpolicy.tau);
     log.add("loss_q", loss_q.item<double>());
     log.add("q_mean", q.mean().item<double>());
     log.add("loss_actor", loss_actor.item<double>());
@@ -111,8 +111,8 @@ class Ddpg : public OffPolicyAgent {
 
 TrainSummary train_ddpg(const OffPolicyRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
                         const ProgressFn& progress) {
-  if (run.exploration_noise != "gaussian" && run.exploration_noise != "ou")
-    throw InputError("ddpg: exploration_noise '" + run.exploration_noise + "' (gaussian | ou)");
+  if (run.offpolicy.exploration_noise != "gaussian" && run.offpolicy.exploration_noise != "ou")
+    throw InputError("ddpg: exploration_noise '" + run.offpolicy.exploration_noise + "' (gaussian | ou)");
   set_offpolicy_threads();
   torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
   Rng rng(run.seed, 0xDD9);

@@ -22,46 +22,14 @@
 #include <vector>
 
 #include "envs/vector_env.hpp"
+#include "rl/offpolicy_config.hpp"
 #include "rl/ppo.hpp"
 #include "rl/ppo_config.hpp"
 
 namespace sapps {
 
 struct OffPolicyRun {
-  // Networks: MLPs of `hidden` widths with `activation` (relu | tanh) after each hidden layer. The
-  // actor and each Q network are separate.
-  std::vector<int> hidden = {256, 256};
-  std::string activation = "relu";
-
-  double actor_lr = 3e-4;
-  double critic_lr = 1e-3;
-  double gamma = 0.99;
-  double tau = 0.005;                 // Polyak: target ← (1 − τ)·target + τ·online, after each update
-  int batch_size = 256;
-  int64_t buffer_size = 1000000;      // transitions
-  int64_t learning_starts = 5000;     // transitions collected with uniform random actions before any update
-  int train_frequency = 1;            // vector-env steps between learning phases
-  int gradient_steps = 1;             // updates per learning phase
-
-  // Exploration of TD3 and DDPG (SAC samples its own policy): noise added to the actor's action,
-  // as a fraction of the action half-range, then clipped to the bounds.
-  std::string exploration_noise = "gaussian";  // gaussian | ou (DDPG only)
-  double exploration_sigma = 0.1;
-  double ou_theta = 0.15;             // x ← x − θ·x + σ·N(0, 1), per env
-  bool ou_reset_on_episode_end = true;  // false: never reset (the thesis's old DDPG)
-
-  // TD3
-  int policy_delay = 2;               // actor and target updates every policy_delay critic updates
-  double target_noise = 0.2;          // target policy smoothing, fraction of the action half-range ...
-  double target_noise_clip = 0.5;     // ... clipped to ± this fraction
-
-  // SAC: a = tanh(u)·scale + bias, u ~ N(μ(s), σ(s)²); log σ squashed into [log_std_min, log_std_max].
-  bool sac_autotune = true;           // learn α by −log α·(log π + target_entropy)
-  double sac_alpha_init = 1.0;        // α at the start (the fixed α when autotune is off)
-  double sac_alpha_lr = 1e-3;
-  double sac_target_entropy = std::numeric_limits<double>::quiet_NaN();  // NaN: −action_dim
-  double sac_alpha_floor = 0;         // > 0: α used = max(exp(log α), floor) (the thesis's semi-learned α: 0.4)
-  double sac_log_std_min = -5, sac_log_std_max = 2;
+  OffPolicyConfig offpolicy;
 
   // Smoothness term added to the actor loss, on the deterministic action of minibatch pairs (s, s′).
   RegulariserConfig regulariser;      // none | sapps | caps

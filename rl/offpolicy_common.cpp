@@ -192,13 +192,13 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
   const std::vector<double>& low = envs.action_space().low;
   const std::vector<double>& high = envs.action_space().high;
   if (run.steps_per_epoch <= 0) throw InputError(algo + ": steps_per_epoch must be > 0");
-  if (run.batch_size <= 0 || run.train_frequency <= 0 || run.gradient_steps < 0)
+  if (run.offpolicy.batch_size <= 0 || run.offpolicy.train_frequency <= 0 || run.offpolicy.gradient_steps < 0)
     throw InputError(algo + ": batch_size and train_frequency must be > 0, gradient_steps >= 0");
   const std::string& kind = run.regulariser.kind;
   if (kind != "none" && kind != "sapps" && kind != "caps")
     throw InputError(algo + ": regulariser.kind '" + kind + "' is not available off-policy (none | sapps | caps)");
 
-  ReplayBuffer buffer(run.buffer_size, S, A);
+  ReplayBuffer buffer(run.offpolicy.buffer_size, S, A);
   std::vector<double> obs;
   std::vector<Info> infos;
   envs.reset(run.seed, obs, infos);
@@ -240,7 +240,7 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
   std::vector<float> bs, ba, br, bs2, bterm;
   VectorStep vs;
   while (steps < run.total_steps) {
-    if (steps < run.learning_starts) {
+    if (steps < run.offpolicy.learning_starts) {
       for (int i = 0; i < N; ++i)
         for (int j = 0; j < A; ++j) actions[size_t(i) * A + j] = rng.uniform(low[j], high[j]);
     } else {
@@ -260,10 +260,10 @@ TrainSummary run_offpolicy(const std::string& algo, const OffPolicyRun& run, Vec
     steps += N;
     ++vector_steps;
 
-    if (steps >= run.learning_starts && vector_steps % run.train_frequency == 0) {
-      for (int g = 0; g < run.gradient_steps; ++g) {
-        buffer.sample(run.batch_size, rng, bs, ba, br, bs2, bterm);
-        const int64_t B = run.batch_size;
+    if (steps >= run.offpolicy.learning_starts && vector_steps % run.offpolicy.train_frequency == 0) {
+      for (int g = 0; g < run.offpolicy.gradient_steps; ++g) {
+        buffer.sample(run.offpolicy.batch_size, rng, bs, ba, br, bs2, bterm);
+        const int64_t B = run.offpolicy.batch_size;
         const Batch batch{float_tensor(bs, B, S), float_tensor(ba, B, A), float_tensor(br, B, 1).squeeze(1),
                           float_tensor(bs2, B, S), float_tensor(bterm, B, 1).squeeze(1)};
         agent.update(batch, log);
@@ -318,12 +318,12 @@ std::unique_ptr<PolicyView> load_offpolicy_policy(const std::string& path, int S
     in.read("nets", nets);
     nets.read("actor", actor_in);
     if (algo == "sac") {
-      auto actor = GaussianActor(S, A, run.hidden, run.activation, bounds, run.sac_log_std_min, run.sac_log_std_max);
+      auto actor = GaussianActor(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds, run.offpolicy.sac_log_std_min, run.offpolicy.sac_log_std_max);
       actor->load(actor_in);
       return std::make_unique<LoadedOffPolicy>([actor](const torch::Tensor& s) mutable { return actor->deterministic(s); });
     }
     if (algo == "td3" || algo == "ddpg") {
-      auto actor = DeterministicActor(S, A, run.hidden, run.activation, bounds);
+      auto actor = DeterministicActor(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds);
       actor->load(actor_in);
       return std::make_unique<LoadedOffPolicy>([actor](const torch::Tensor& s) mutable { return actor->forward(s); });
     }

@@ -20,24 +20,24 @@ class Sac : public OffPolicyAgent {
       : run_(run),
         rng_(rng),
         A_(A),
-        actor_(S, A, run.hidden, run.activation, ActionBounds(action_space), run.sac_log_std_min,
-               run.sac_log_std_max),
-        q1_(S, A, run.hidden, run.activation),
-        q2_(S, A, run.hidden, run.activation),
-        q1_target_(S, A, run.hidden, run.activation),
-        q2_target_(S, A, run.hidden, run.activation),
-        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.actor_lr)),
-        q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.critic_lr)),
-        log_alpha_(torch::full({1}, std::log(run.sac_alpha_init), torch::requires_grad())),
-        alpha_opt_({log_alpha_}, torch::optim::AdamOptions(run.sac_alpha_lr)) {
+        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, ActionBounds(action_space), run.offpolicy.sac_log_std_min,
+               run.offpolicy.sac_log_std_max),
+        q1_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q2_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q1_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q2_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
+        q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.offpolicy.critic_lr)),
+        log_alpha_(torch::full({1}, std::log(run.offpolicy.sac_alpha_init), torch::requires_grad())),
+        alpha_opt_({log_alpha_}, torch::optim::AdamOptions(run.offpolicy.sac_alpha_lr)) {
     hard_update(*q1_target_, *q1_);
     hard_update(*q2_target_, *q2_);
-    target_entropy_ = std::isnan(run.sac_target_entropy) ? -double(A) : run.sac_target_entropy;
+    target_entropy_ = run.offpolicy.target_entropy(A);
     alpha_ = current_alpha();
   }
 
   // α as used: exp(log α), never below the floor (log α itself is not clamped, as the thesis).
-  double current_alpha() const { return std::max(std::exp(log_alpha_.item<double>()), run_.sac_alpha_floor); }
+  double current_alpha() const { return std::max(std::exp(log_alpha_.item<double>()), run_.offpolicy.sac_alpha_floor); }
 
   void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
     c10::InferenceMode guard;
@@ -58,7 +58,7 @@ class Sac : public OffPolicyAgent {
       torch::NoGradGuard ng;
       const auto [a2, logp2] = actor_->sample(b.s2, normal_tensor(rng_, B, A_));
       const torch::Tensor q_next = torch::min(q1_target_->forward(b.s2, a2), q2_target_->forward(b.s2, a2));
-      y = td_target(b.r, b.terminated, q_next - alpha_ * logp2, run_.gamma);
+      y = td_target(b.r, b.terminated, q_next - alpha_ * logp2, run_.offpolicy.gamma);
     }
     const torch::Tensor q1 = q1_->forward(b.s, b.a), q2 = q2_->forward(b.s, b.a);
     const torch::Tensor loss_q = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
@@ -77,7 +77,7 @@ class Sac : public OffPolicyAgent {
     actor_opt_.step();
 
     // ---- temperature: −α·(log π + target entropy), on log α ----
-    if (run_.sac_autotune) {
+    if (run_.offpolicy.sac_autotune) {
       const torch::Tensor loss_alpha = -(log_alpha_.exp() * (logp.detach() + target_entropy_)).mean();
       alpha_opt_.zero_grad();
       loss_alpha.backward();
@@ -86,8 +86,8 @@ class Sac : public OffPolicyAgent {
       log.add("loss_alpha", loss_alpha.item<double>());
     }
 
-    polyak_update(*q1_target_, *q1_, run_.tau);
-    polyak_update(*q2_target_, *q2_, run_.tau);
+    polyak_update(*q1_target_, *q1_, run_.offpolicy.tau);
+    polyak_update(*q2_target_, *q2_, run_.offpolicy.tau);
 
     log.add("loss_q", loss_q.item<double>());
     log.add("loss_actor", loss_actor.item<double>());

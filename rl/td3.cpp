@@ -18,14 +18,14 @@ class Td3 : public OffPolicyAgent {
         rng_(rng),
         A_(A),
         bounds_(action_space),
-        actor_(S, A, run.hidden, run.activation, bounds_),
-        actor_target_(S, A, run.hidden, run.activation, bounds_),
-        q1_(S, A, run.hidden, run.activation),
-        q2_(S, A, run.hidden, run.activation),
-        q1_target_(S, A, run.hidden, run.activation),
-        q2_target_(S, A, run.hidden, run.activation),
-        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.actor_lr)),
-        q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.critic_lr)) {
+        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
+        actor_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
+        q1_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q2_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q1_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        q2_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
+        q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.offpolicy.critic_lr)) {
     hard_update(*actor_target_, *actor_);
     hard_update(*q1_target_, *q1_);
     hard_update(*q2_target_, *q2_);
@@ -39,7 +39,7 @@ class Td3 : public OffPolicyAgent {
   // a = clip(μ(s) + N(0, (σ·scale)²), low, high).
   void explore(const std::vector<double>& states, int n, std::vector<double>& actions) override {
     c10::InferenceMode guard;
-    const torch::Tensor noise = normal_tensor(rng_, n, A_) * (run_.exploration_sigma * bounds_.scale);
+    const torch::Tensor noise = normal_tensor(rng_, n, A_) * (run_.offpolicy.exploration_sigma * bounds_.scale);
     const torch::Tensor a = actor_->forward(states_tensor(states, n)) + noise;
     to_doubles(torch::max(torch::min(a, bounds_.high), bounds_.low), actions);
   }
@@ -50,12 +50,12 @@ class Td3 : public OffPolicyAgent {
     torch::Tensor y;
     {
       torch::NoGradGuard ng;
-      const torch::Tensor eps = torch::clamp(normal_tensor(rng_, B, A_) * run_.target_noise, -run_.target_noise_clip,
-                                             run_.target_noise_clip) *
+      const torch::Tensor eps = torch::clamp(normal_tensor(rng_, B, A_) * run_.offpolicy.target_noise, -run_.offpolicy.target_noise_clip,
+                                             run_.offpolicy.target_noise_clip) *
                                 bounds_.scale;
       const torch::Tensor a2 = torch::max(torch::min(actor_target_->forward(b.s2) + eps, bounds_.high), bounds_.low);
       const torch::Tensor q_next = torch::min(q1_target_->forward(b.s2, a2), q2_target_->forward(b.s2, a2));
-      y = td_target(b.r, b.terminated, q_next, run_.gamma);
+      y = td_target(b.r, b.terminated, q_next, run_.offpolicy.gamma);
     }
     const torch::Tensor q1 = q1_->forward(b.s, b.a), q2 = q2_->forward(b.s, b.a);
     const torch::Tensor loss_q = torch::mse_loss(q1, y) + torch::mse_loss(q2, y);
@@ -66,16 +66,16 @@ class Td3 : public OffPolicyAgent {
     log.add("q_mean", q1.mean().item<double>());
 
     // ---- every policy_delay updates: actor −Q1(s, μ(s)) plus the smoothness term, then the targets ----
-    if (++updates_ % run_.policy_delay != 0) return;
+    if (++updates_ % run_.offpolicy.policy_delay != 0) return;
     const torch::Tensor reg =
         actor_regulariser(run_, rng_, b.s, b.s2, [&](const torch::Tensor& s) { return actor_->forward(s); });
     const torch::Tensor loss_actor = -q1_->forward(b.s, actor_->forward(b.s)).mean() + reg;
     actor_opt_.zero_grad();
     loss_actor.backward();  // also leaves gradients in Q1; q_opt_.zero_grad() clears them
     actor_opt_.step();
-    polyak_update(*actor_target_, *actor_, run_.tau);
-    polyak_update(*q1_target_, *q1_, run_.tau);
-    polyak_update(*q2_target_, *q2_, run_.tau);
+    polyak_update(*actor_target_, *actor_, run_.offpolicy.tau);
+    polyak_update(*q1_target_, *q1_, run_.offpolicy.tau);
+    polyak_update(*q2_target_, *q2_, run_.offpolicy.tau);
     log.add("loss_actor", loss_actor.item<double>());
     log.add("loss_reg", reg.item<double>());
   }
@@ -103,9 +103,9 @@ class Td3 : public OffPolicyAgent {
 
 TrainSummary train_td3(const OffPolicyRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
                        const ProgressFn& progress) {
-  if (run.policy_delay <= 0) throw InputError("td3: policy_delay must be > 0");
-  if (run.exploration_noise != "gaussian")
-    throw InputError("td3: exploration_noise '" + run.exploration_noise + "' (gaussian; ou is DDPG's)");
+  if (run.offpolicy.policy_delay <= 0) throw InputError("td3: policy_delay must be > 0");
+  if (run.offpolicy.exploration_noise != "gaussian")
+    throw InputError("td3: exploration_noise '" + run.offpolicy.exploration_noise + "' (gaussian; ou is DDPG's)");
   set_offpolicy_threads();
   torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
   Rng rng(run.seed, 0x7D3);

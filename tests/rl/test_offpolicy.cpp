@@ -19,16 +19,16 @@ using test::target_envs;
 
 OffPolicyRun small_run(uint64_t seed) {
   OffPolicyRun r;
-  r.hidden = {64, 64};
-  r.actor_lr = 1e-3;
-  r.critic_lr = 1e-3;
-  r.gamma = 0.9;
-  r.tau = 0.01;
-  r.batch_size = 64;
-  r.learning_starts = 500;
-  r.train_frequency = 1;
-  r.gradient_steps = 2;  // 2 envs: one update per transition
-  r.sac_alpha_init = 0.1;
+  r.offpolicy.hidden = 64;
+  r.offpolicy.actor_lr = 1e-3;
+  r.offpolicy.critic_lr = 1e-3;
+  r.offpolicy.gamma = 0.9;
+  r.offpolicy.tau = 0.01;
+  r.offpolicy.batch_size = 64;
+  r.offpolicy.learning_starts = 500;
+  r.offpolicy.train_frequency = 1;
+  r.offpolicy.gradient_steps = 2;  // 2 envs: one update per transition
+  r.offpolicy.sac_alpha_init = 0.1;
   r.total_steps = 4000;
   r.steps_per_epoch = 1000;
   r.seed = seed;
@@ -78,8 +78,8 @@ TEST(Td3, LearnsTheTargetTask) { expect_learns(train_td3, small_run(1), -1.5, "t
 
 TEST(Ddpg, LearnsTheTargetTask) {
   OffPolicyRun r = small_run(1);
-  r.exploration_noise = "ou";
-  r.exploration_sigma = 0.2;
+  r.offpolicy.exploration_noise = "ou";
+  r.offpolicy.exploration_sigma = 0.2;
   expect_learns(train_ddpg, r, -2.0, "ddpg (OU noise)");
 }
 
@@ -132,20 +132,20 @@ TEST(OffPolicy, TargetsStartAsCopiesAndMoveByPolyakTau) {
   for (const char* algo : {"td3", "sac"}) {
     const TrainFn train = std::string(algo) == "td3" ? train_td3 : train_sac;
     OffPolicyRun r;
-    r.hidden = {16, 16};
-    r.batch_size = 4;
-    r.tau = 0.3;
-    r.policy_delay = 1;
+    r.offpolicy.hidden = 16;
+    r.offpolicy.batch_size = 4;
+    r.offpolicy.tau = 0.3;
+    r.offpolicy.policy_delay = 1;
     r.total_steps = 1;
     r.steps_per_epoch = 1;
     r.seed = 3;
-    r.learning_starts = 10;  // no update
+    r.offpolicy.learning_starts = 10;  // no update
     r.out_dir = dir + "/" + algo + "_init";
     std::filesystem::create_directories(r.out_dir);
     VectorEnv e1 = target_envs(1);
     train(r, e1, {}, {}, {});
     const std::string init = r.out_dir + "/checkpoint.pt";
-    r.learning_starts = 1;  // one update after the first step
+    r.offpolicy.learning_starts = 1;  // one update after the first step
     r.out_dir = dir + "/" + algo + "_one";
     std::filesystem::create_directories(r.out_dir);
     VectorEnv e2 = target_envs(1);
@@ -231,9 +231,9 @@ class OneStepEnv : public Env {
 
 TEST(OffPolicy, TrainersBootstrapThroughTruncationOnly) {
   OffPolicyRun r = small_run(8);
-  r.hidden = {32, 32};
-  r.tau = 0.05;
-  r.learning_starts = 100;
+  r.offpolicy.hidden = 32;
+  r.offpolicy.tau = 0.05;
+  r.offpolicy.learning_starts = 100;
   r.total_steps = 1500;
   r.steps_per_epoch = 250;  // the last record's q_mean is the mean over the last 250 updates
   for (TrainFn train : {train_sac, train_td3, train_ddpg}) {
@@ -257,7 +257,7 @@ TEST(OffPolicy, SameSeedSameRecords) {
   OffPolicyRun r = small_run(5);
   r.total_steps = 1000;
   r.steps_per_epoch = 500;
-  r.learning_starts = 200;
+  r.offpolicy.learning_starts = 200;
   r.regulariser.kind = "sapps";
   r.sapps.distance = "full";
   for (TrainFn train : {train_sac, train_td3, train_ddpg}) {
@@ -276,17 +276,17 @@ TEST(Sac, AlphaFloorHonoured) {
   OffPolicyRun r = small_run(4);
   r.total_steps = 800;
   r.steps_per_epoch = 200;
-  r.learning_starts = 200;
-  r.sac_alpha_init = 1.0;
-  r.sac_alpha_lr = 0.05;
-  r.sac_target_entropy = -50;
-  r.sac_alpha_floor = 0.4;
+  r.offpolicy.learning_starts = 200;
+  r.offpolicy.sac_alpha_init = 1.0;
+  r.offpolicy.sac_alpha_lr = 0.05;
+  r.offpolicy.sac_target_entropy = -50;
+  r.offpolicy.sac_alpha_floor = 0.4;
   const auto rec = records_of(train_sac, r);
   ASSERT_EQ(rec.size(), 5u);
   for (size_t e = 1; e < rec.size(); ++e) EXPECT_GE(rec[e]["alpha"].get<double>(), 0.4) << "epoch " << e;
   EXPECT_NEAR(rec.back()["alpha"].get<double>(), 0.4, 1e-12);  // a mean of 200 values 0.4
   EXPECT_LT(rec.back()["alpha_learned"].get<double>(), 0.4);
-  r.sac_alpha_floor = 0;
+  r.offpolicy.sac_alpha_floor = 0;
   EXPECT_LT(records_of(train_sac, r).back()["alpha"].get<double>(), 0.4);
 }
 
