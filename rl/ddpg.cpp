@@ -18,10 +18,10 @@ class Ddpg : public OffPolicyAgent {
         rng_(rng),
         A_(A),
         bounds_(action_space),
-        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
-        actor_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
-        q_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_(S, A, run.offpolicy, bounds_),
+        actor_target_(S, A, run.offpolicy, bounds_),
+        q_(S, A, run.offpolicy),
+        q_target_(S, A, run.offpolicy),
         actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
         q_opt_(q_->parameters(), torch::optim::AdamOptions(run.offpolicy.critic_lr)),
         ou_(size_t(N) * A, 0.0) {
@@ -113,9 +113,7 @@ TrainSummary train_ddpg(const OffPolicyRun& run, VectorEnv& envs, const Evaluato
                         const ProgressFn& progress) {
   if (run.offpolicy.exploration_noise != "gaussian" && run.offpolicy.exploration_noise != "ou")
     throw InputError("ddpg: exploration_noise '" + run.offpolicy.exploration_noise + "' (gaussian | ou)");
-  set_offpolicy_threads();
-  torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
-  Rng rng(run.seed, 0xDD9);
+  Rng rng = start_offpolicy(run, 0xDD9);
   Ddpg agent(run, envs.size(), envs.observation_space().size(), envs.action_space().size(), envs.action_space(), rng);
   return run_offpolicy("ddpg", run, envs, agent, rng, evaluate, on_epoch, progress);
 }

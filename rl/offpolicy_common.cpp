@@ -31,7 +31,11 @@ torch::Tensor row_tensor(const std::vector<double>& v) {
 
 }  // namespace
 
-void set_offpolicy_threads() { use_blas_threads(1); }
+Rng start_offpolicy(const OffPolicyRun& run, uint64_t stream) {
+  use_blas_threads(1);
+  torch::manual_seed(run.seed);
+  return Rng(run.seed, stream);
+}
 
 // ---- networks ----
 
@@ -50,8 +54,8 @@ torch::Tensor MlpImpl::forward(torch::Tensor x) {
   return layers.back()->forward(x);
 }
 
-QNetworkImpl::QNetworkImpl(int S, int A, const std::vector<int>& hidden, const std::string& activation) {
-  net = register_module("net", Mlp(S + A, hidden, 1, activation));
+QNetworkImpl::QNetworkImpl(int S, int A, const OffPolicyConfig& shape) {
+  net = register_module("net", Mlp(S + A, shape.hidden_sizes(), 1, shape.activation));
 }
 
 torch::Tensor QNetworkImpl::forward(const torch::Tensor& s, const torch::Tensor& a) {
@@ -65,9 +69,8 @@ ActionBounds::ActionBounds(const Box& box) {
   bias = (high + low) / 2;
 }
 
-DeterministicActorImpl::DeterministicActorImpl(int S, int A, const std::vector<int>& hidden,
-                                               const std::string& activation, const ActionBounds& b) {
-  net = register_module("net", Mlp(S, hidden, A, activation));
+DeterministicActorImpl::DeterministicActorImpl(int S, int A, const OffPolicyConfig& shape, const ActionBounds& b) {
+  net = register_module("net", Mlp(S, shape.hidden_sizes(), A, shape.activation));
   scale = register_buffer("scale", b.scale.clone());
   bias = register_buffer("bias", b.bias.clone());
 }
@@ -76,9 +79,10 @@ torch::Tensor DeterministicActorImpl::forward(const torch::Tensor& s) {
   return torch::tanh(net->forward(s)) * scale + bias;
 }
 
-GaussianActorImpl::GaussianActorImpl(int S, int A, const std::vector<int>& hidden, const std::string& activation,
-                                     const ActionBounds& b, double lo, double hi)
-    : log_std_min(lo), log_std_max(hi) {
+GaussianActorImpl::GaussianActorImpl(int S, int A, const OffPolicyConfig& shape, const ActionBounds& b)
+    : log_std_min(shape.sac_log_std_min), log_std_max(shape.sac_log_std_max) {
+  const std::vector<int> hidden = shape.hidden_sizes();
+  const std::string& activation = shape.activation;
   if (hidden.empty()) throw InputError("sac: the actor needs at least one hidden layer");
   std::vector<int> trunk_hidden(hidden.begin(), hidden.end() - 1);
   // The trunk's last "output" layer is the last hidden layer; its activation is applied below.
@@ -305,7 +309,7 @@ class LoadedOffPolicy : public PolicyView {
 }  // namespace
 
 std::unique_ptr<PolicyView> load_offpolicy_policy(const std::string& path, int S, int A, const OffPolicyRun& run) {
-  set_offpolicy_threads();
+  use_blas_threads(1);
   if (!std::filesystem::exists(path)) throw FileError(path + ": checkpoint not found");
   // The bounds are placeholders: the actor's scale and bias buffers come from the checkpoint.
   const ActionBounds bounds(Box::uniform({A}, -1, 1));
@@ -318,12 +322,12 @@ std::unique_ptr<PolicyView> load_offpolicy_policy(const std::string& path, int S
     in.read("nets", nets);
     nets.read("actor", actor_in);
     if (algo == "sac") {
-      auto actor = GaussianActor(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds, run.offpolicy.sac_log_std_min, run.offpolicy.sac_log_std_max);
+      auto actor = GaussianActor(S, A, run.offpolicy, bounds);
       actor->load(actor_in);
       return std::make_unique<LoadedOffPolicy>([actor](const torch::Tensor& s) mutable { return actor->deterministic(s); });
     }
     if (algo == "td3" || algo == "ddpg") {
-      auto actor = DeterministicActor(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds);
+      auto actor = DeterministicActor(S, A, run.offpolicy, bounds);
       actor->load(actor_in);
       return std::make_unique<LoadedOffPolicy>([actor](const torch::Tensor& s) mutable { return actor->forward(s); });
     }

@@ -15,8 +15,10 @@
 
 namespace sapps {
 
-// One thread for torch and BLAS (see use_blas_threads in rl/ppo.cpp).
-void set_offpolicy_threads();
+// The start of every algorithm's run: one thread for torch and BLAS (use_blas_threads,
+// rl/torch_util.hpp), torch's generator seeded for the network initialisation only, and the run's
+// random stream `stream` of run.seed, from which every later draw comes.
+Rng start_offpolicy(const OffPolicyRun& run, uint64_t stream);
 
 // Linear-activation for each hidden width, then a plain Linear output layer.
 struct MlpImpl : torch::nn::Module {
@@ -29,7 +31,7 @@ TORCH_MODULE(Mlp);
 
 // Q(s, a) on concat[s, a]; B values.
 struct QNetworkImpl : torch::nn::Module {
-  QNetworkImpl(int state_dim, int action_dim, const std::vector<int>& hidden, const std::string& activation);
+  QNetworkImpl(int state_dim, int action_dim, const OffPolicyConfig& shape);  // its hidden layers and activation
   torch::Tensor forward(const torch::Tensor& s, const torch::Tensor& a);
   Mlp net{nullptr};
 };
@@ -43,8 +45,7 @@ struct ActionBounds {
 
 // TD3/DDPG actor: a = tanh(Mlp(s))·scale + bias.
 struct DeterministicActorImpl : torch::nn::Module {
-  DeterministicActorImpl(int state_dim, int action_dim, const std::vector<int>& hidden, const std::string& activation,
-                         const ActionBounds& bounds);
+  DeterministicActorImpl(int state_dim, int action_dim, const OffPolicyConfig& shape, const ActionBounds& bounds);
   torch::Tensor forward(const torch::Tensor& s);
   Mlp net{nullptr};
   torch::Tensor scale, bias;
@@ -53,8 +54,8 @@ TORCH_MODULE(DeterministicActor);
 
 // SAC actor: a trunk with a mean head and a log σ head; a = tanh(u)·scale + bias, u ~ N(μ, σ²).
 struct GaussianActorImpl : torch::nn::Module {
-  GaussianActorImpl(int state_dim, int action_dim, const std::vector<int>& hidden, const std::string& activation,
-                    const ActionBounds& bounds, double log_std_min, double log_std_max);
+  // Hidden layers, activation and the log σ range from `shape`.
+  GaussianActorImpl(int state_dim, int action_dim, const OffPolicyConfig& shape, const ActionBounds& bounds);
   std::pair<torch::Tensor, torch::Tensor> mean_log_std(const torch::Tensor& s);
   torch::Tensor deterministic(const torch::Tensor& s);  // tanh(μ(s))·scale + bias
   // A reparameterised sample from standard-normal `noise` (B × A): the action and log π(a|s) (B).

@@ -20,12 +20,11 @@ class Sac : public OffPolicyAgent {
       : run_(run),
         rng_(rng),
         A_(A),
-        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, ActionBounds(action_space), run.offpolicy.sac_log_std_min,
-               run.offpolicy.sac_log_std_max),
-        q1_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q2_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q1_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q2_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_(S, A, run.offpolicy, ActionBounds(action_space)),
+        q1_(S, A, run.offpolicy),
+        q2_(S, A, run.offpolicy),
+        q1_target_(S, A, run.offpolicy),
+        q2_target_(S, A, run.offpolicy),
         actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
         q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.offpolicy.critic_lr)),
         log_alpha_(torch::full({1}, std::log(run.offpolicy.sac_alpha_init), torch::requires_grad())),
@@ -122,9 +121,7 @@ class Sac : public OffPolicyAgent {
 
 TrainSummary train_sac(const OffPolicyRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
                        const ProgressFn& progress) {
-  set_offpolicy_threads();
-  torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
-  Rng rng(run.seed, 0x5AC);
+  Rng rng = start_offpolicy(run, 0x5AC);
   Sac agent(run, envs.observation_space().size(), envs.action_space().size(), envs.action_space(), rng);
   return run_offpolicy("sac", run, envs, agent, rng, evaluate, on_epoch, progress);
 }

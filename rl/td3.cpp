@@ -18,12 +18,12 @@ class Td3 : public OffPolicyAgent {
         rng_(rng),
         A_(A),
         bounds_(action_space),
-        actor_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
-        actor_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation, bounds_),
-        q1_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q2_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q1_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
-        q2_target_(S, A, run.offpolicy.hidden_sizes(), run.offpolicy.activation),
+        actor_(S, A, run.offpolicy, bounds_),
+        actor_target_(S, A, run.offpolicy, bounds_),
+        q1_(S, A, run.offpolicy),
+        q2_(S, A, run.offpolicy),
+        q1_target_(S, A, run.offpolicy),
+        q2_target_(S, A, run.offpolicy),
         actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
         q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.offpolicy.critic_lr)) {
     hard_update(*actor_target_, *actor_);
@@ -106,9 +106,7 @@ TrainSummary train_td3(const OffPolicyRun& run, VectorEnv& envs, const Evaluator
   if (run.offpolicy.policy_delay <= 0) throw InputError("td3: policy_delay must be > 0");
   if (run.offpolicy.exploration_noise != "gaussian")
     throw InputError("td3: exploration_noise '" + run.offpolicy.exploration_noise + "' (gaussian; ou is DDPG's)");
-  set_offpolicy_threads();
-  torch::manual_seed(run.seed);  // network initialisation only; every later draw comes from `rng`
-  Rng rng(run.seed, 0x7D3);
+  Rng rng = start_offpolicy(run, 0x7D3);
   Td3 agent(run, envs.observation_space().size(), envs.action_space().size(), envs.action_space(), rng);
   return run_offpolicy("td3", run, envs, agent, rng, evaluate, on_epoch, progress);
 }

@@ -112,12 +112,13 @@ std::map<std::string, torch::Tensor> params_in(const std::string& ckpt, const st
     m.load(a);
     for (const auto& p : m.named_parameters()) out[p.key()] = p.value().detach().clone();
   };
-  const std::vector<int> hidden = {16, 16};
+  OffPolicyConfig shape;
+  shape.hidden = 16;  // two hidden layers, relu
   if (actor) {
-    DeterministicActor m(1, 1, hidden, "relu", ActionBounds(Box::uniform({1}, -1, 1)));
+    DeterministicActor m(1, 1, shape, ActionBounds(Box::uniform({1}, -1, 1)));
     collect(*m);
   } else {
-    QNetwork m(1, 1, hidden, "relu");
+    QNetwork m(1, 1, shape);
     collect(*m);
   }
   return out;
