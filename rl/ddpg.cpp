@@ -30,16 +30,12 @@ class Ddpg : public OffPolicyAgent {
   }
 
   void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
-    c10::InferenceMode guard;
-    to_doubles(actor_->forward(states_tensor(states, n)), actions);
+    actor_actions(actor_, states, n, actions);
   }
 
   // a = clip(μ(s) + noise·scale, low, high); noise Gaussian σ, or OU x ← x − θx + σ·N(0, 1) per env.
   void explore(const std::vector<double>& states, int n, std::vector<double>& actions) override {
-    {
-      c10::InferenceMode guard;
-      to_doubles(actor_->forward(states_tensor(states, n)), actions);
-    }
+    actor_actions(actor_, states, n, actions);
     const bool ou = run_.offpolicy.exploration_noise == "ou";
     const float* scale = bounds_.scale.data_ptr<float>();
     const float* low = bounds_.low.data_ptr<float>();
@@ -74,20 +70,13 @@ class Ddpg : public OffPolicyAgent {
     loss_q.backward();
     q_opt_.step();
 
-    // ---- actor: −Q(s, μ(s)) plus the smoothness term ----
-    const torch::Tensor reg =
-        actor_regulariser(run_, rng_, b.s, b.s2, [&](const torch::Tensor& s) { return actor_->forward(s); });
-    const torch::Tensor loss_actor = -q_->forward(b.s, actor_->forward(b.s)).mean() + reg;
-    actor_opt_.zero_grad();
-    loss_actor.backward();  // also leaves gradients in Q; q_opt_.zero_grad() clears them
-    actor_opt_.step();
-
-    polyak_update(*actor_target_, *actor_, run_.offpolicy.tau);
-    polyak_update(*q_target_, *q_, run_.offpolicy.tau);
     log.add("loss_q", loss_q.item<double>());
     log.add("q_mean", q.mean().item<double>());
-    log.add("loss_actor", loss_actor.item<double>());
-    log.add("loss_reg", reg.item<double>());
+
+    // ---- actor: −Q(s, μ(s)) plus the smoothness term, then the targets ----
+    deterministic_actor_step(run_, rng_, b, actor_, q_, actor_opt_, log);
+    polyak_update(*actor_target_, *actor_, run_.offpolicy.tau);
+    polyak_update(*q_target_, *q_, run_.offpolicy.tau);
   }
 
   void save(torch::serialize::OutputArchive& nets) override {

@@ -31,6 +31,22 @@ torch::Tensor row_tensor(const std::vector<double>& v) {
 
 }  // namespace
 
+void actor_actions(DeterministicActor& actor, const std::vector<double>& states, int n, std::vector<double>& actions) {
+  c10::InferenceMode guard;
+  to_doubles(actor->forward(states_tensor(states, n)), actions);
+}
+
+void deterministic_actor_step(const OffPolicyRun& run, Rng& rng, const Batch& b, DeterministicActor& actor, QNetwork& q,
+                              torch::optim::Adam& opt, LossLog& log) {
+  const torch::Tensor reg = actor_regulariser(run, rng, b.s, b.s2, [&](const torch::Tensor& s) { return actor->forward(s); });
+  const torch::Tensor loss_actor = -q->forward(b.s, actor->forward(b.s)).mean() + reg;
+  opt.zero_grad();
+  loss_actor.backward();
+  opt.step();
+  log.add("loss_actor", loss_actor.item<double>());
+  log.add("loss_reg", reg.item<double>());
+}
+
 Rng start_offpolicy(const OffPolicyRun& run, uint64_t stream) {
   use_blas_threads(1);
   torch::manual_seed(run.seed);

@@ -67,6 +67,10 @@ struct GaussianActorImpl : torch::nn::Module {
 };
 TORCH_MODULE(GaussianActor);
 
+// The actor's actions for n states (row-major doubles), without gradient: TD3's and DDPG's
+// deterministic policy.
+void actor_actions(DeterministicActor& actor, const std::vector<double>& states, int n, std::vector<double>& actions);
+
 // target ← online (parameters and buffers): a target net starts as a copy.
 void hard_update(torch::nn::Module& target, const torch::nn::Module& online);
 // target ← (1 − τ)·target + τ·online.
@@ -109,6 +113,11 @@ struct LossLog {
     ++e.second;
   }
 };
+
+// TD3's and DDPG's actor step: loss −Q(s, μ(s)) plus the smoothness term, one Adam step of the actor
+// (the gradients it leaves in Q are cleared by the critic's next zero_grad). Logs loss_actor, loss_reg.
+void deterministic_actor_step(const OffPolicyRun& run, Rng& rng, const Batch& b, DeterministicActor& actor, QNetwork& q,
+                              torch::optim::Adam& opt, LossLog& log);
 
 // An algorithm as the loop sees it. mean_actions (PolicyView) is the deterministic policy.
 class OffPolicyAgent : public PolicyView {

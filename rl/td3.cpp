@@ -32,8 +32,7 @@ class Td3 : public OffPolicyAgent {
   }
 
   void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
-    c10::InferenceMode guard;
-    to_doubles(actor_->forward(states_tensor(states, n)), actions);
+    actor_actions(actor_, states, n, actions);
   }
 
   // a = clip(μ(s) + N(0, (σ·scale)²), low, high).
@@ -67,17 +66,10 @@ class Td3 : public OffPolicyAgent {
 
     // ---- every policy_delay updates: actor −Q1(s, μ(s)) plus the smoothness term, then the targets ----
     if (++updates_ % run_.offpolicy.policy_delay != 0) return;
-    const torch::Tensor reg =
-        actor_regulariser(run_, rng_, b.s, b.s2, [&](const torch::Tensor& s) { return actor_->forward(s); });
-    const torch::Tensor loss_actor = -q1_->forward(b.s, actor_->forward(b.s)).mean() + reg;
-    actor_opt_.zero_grad();
-    loss_actor.backward();  // also leaves gradients in Q1; q_opt_.zero_grad() clears them
-    actor_opt_.step();
+    deterministic_actor_step(run_, rng_, b, actor_, q1_, actor_opt_, log);
     polyak_update(*actor_target_, *actor_, run_.offpolicy.tau);
     polyak_update(*q1_target_, *q1_, run_.offpolicy.tau);
     polyak_update(*q2_target_, *q2_, run_.offpolicy.tau);
-    log.add("loss_actor", loss_actor.item<double>());
-    log.add("loss_reg", reg.item<double>());
   }
 
   void save(torch::serialize::OutputArchive& nets) override {
