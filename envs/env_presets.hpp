@@ -1,9 +1,8 @@
 #pragma once
-// One env from an env preset name, the way `sapps env` and the Python module read it (training runs
+// Envs from an env preset name, the way `sapps env` and the Python module read it (training runs
 // build theirs in exp/train_envs.cpp from a training config): "mujoco/<task>" is a MuJoCo task,
 // "quadcopter/<name>" the hover task, anything else an AO preset (thesis, physical, or a .toml file).
-// Overrides are "section.name=value"; `index` is the env's place in a vector env (its random stream).
-// Each call builds its own model (AoSystem, MuJoCo model): not for many envs of one vector env.
+// Overrides are "section.name=value"; an env's index is its place in a vector env (its random stream).
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -19,8 +18,19 @@ struct PresetEnv {
   uint64_t seed = 0;      // the preset's own seed (sim.seed, quadcopter.seed); 0 for MuJoCo
 };
 
-// stack > 0 wraps an AO env in the reference's frame stack (envs/frame_stack.hpp).
+struct PresetEnvs {
+  std::vector<std::unique_ptr<Env>> envs;
+  std::string kind;
+  uint64_t seed = 0;
+};
+
+// One env of index `index`. stack > 0 wraps an AO env in the reference's frame stack
+// (envs/frame_stack.hpp).
 PresetEnv make_preset_env(const std::string& name, const std::vector<std::string>& overrides,
                           const std::string& config_dir, int index = 0, int stack = 0);
+
+// n envs of indices 0 … n−1 over one model (one AoSystem, one MuJoCo model), as a vector env wants.
+PresetEnvs make_preset_envs(const std::string& name, const std::vector<std::string>& overrides,
+                            const std::string& config_dir, int n, int stack = 0);
 
 }  // namespace sapps

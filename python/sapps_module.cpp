@@ -97,12 +97,9 @@ class PyVectorEnv {
   PyVectorEnv(const std::string& preset, const std::vector<std::string>& overrides, const std::string& config_dir, int n,
               int threads, int stack) {
     if (n < 1 || n > 4096) throw ConfigError("num_envs", "must be in [1, 4096], got " + std::to_string(n));
-    std::vector<std::unique_ptr<Env>> envs;
-    for (int i = 0; i < n; ++i) {
-      PresetEnv p = make_preset_env(preset, overrides, config_dir, i, stack);
-      kind_ = p.kind;
-      envs.push_back(std::move(p.env));
-    }
+    PresetEnvs p = make_preset_envs(preset, overrides, config_dir, n, stack);  // one model for the n envs
+    kind_ = p.kind;
+    std::vector<std::unique_ptr<Env>> envs = std::move(p.envs);
     envs_ = std::make_unique<VectorEnv>(std::move(envs), threads);
     obs_dim_ = envs_->observation_space().size();
     act_dim_ = envs_->action_space().size();
