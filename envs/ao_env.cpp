@@ -25,6 +25,10 @@ AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
   const auto& c = system_->config();
   const int p = c.detector.pixels;
   obs_space_ = Box::uniform({p * p}, 0.0, system_->observation_max(), c.observation.dtype);
+  // Parsed once: quantise runs on every element of every observation.
+  obs_dtype_ = c.observation.dtype == "float16"   ? ObsDtype::float16
+               : c.observation.dtype == "float32" ? ObsDtype::float32
+                                                  : ObsDtype::float64;
   action_space_ = Box::uniform({system_->action_dim()}, -c.action.bound, c.action.bound, "float64");
   actuators_.assign(system_->num_actuators(), 0.0);
 }
@@ -46,12 +50,17 @@ std::vector<double> AoEnv::clip_action(const std::vector<double>& action) const 
 }
 
 void AoEnv::quantise(const std::vector<double>& obs, std::vector<double>& out) const {
-  const std::string& dtype = obs_space_.dtype;
   out.resize(obs.size());
-  for (size_t i = 0; i < obs.size(); ++i) {
-    if (dtype == "float16") out[i] = round_to_float16(obs[i]);
-    else if (dtype == "float32") out[i] = double(float(obs[i]));
-    else out[i] = obs[i];
+  switch (obs_dtype_) {
+    case ObsDtype::float16:
+      for (size_t i = 0; i < obs.size(); ++i) out[i] = round_to_float16(obs[i]);
+      break;
+    case ObsDtype::float32:
+      for (size_t i = 0; i < obs.size(); ++i) out[i] = double(float(obs[i]));
+      break;
+    case ObsDtype::float64:
+      std::copy(obs.begin(), obs.end(), out.begin());
+      break;
   }
 }
 

@@ -54,6 +54,7 @@ class AoEnv : public Env {
   std::shared_ptr<const AoSystem> system_;
   int index_;
   Box obs_space_, action_space_;
+  enum class ObsDtype { float16, float32, float64 } obs_dtype_ = ObsDtype::float64;  // observation.dtype
   mutable Rng screen_rng_;  // mutable: the first screen is drawn on first use
   Rng noise_rng_;
   std::vector<double> actuators_;
