@@ -89,7 +89,7 @@ if(SAPPS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
   # The canonical Gymnasium models next to the clone, when there (the tests skip without them).
-  target_compile_definitions(test_mujoco PRIVATE SAPPS_SHARED_MODELS="${CMAKE_SOURCE_DIR}/../shared/mujoco-models")
+  target_compile_definitions(test_envs PRIVATE SAPPS_SHARED_MODELS="${CMAKE_SOURCE_DIR}/../shared/mujoco-models")
 endif()
 if(SAPPS_BUILD_BENCH)
   add_subdirectory(bench)

@@ -15,7 +15,7 @@
 //   covariance of [z; x] (L11, L21 and Σ = C_xx - L21 L21ᵀ), A = L21 L11⁻¹, and B from Σ by the
 //   reference's eigen-decomposition + QR (which fixes B's column signs). cond(C_zz) ≈ 2e8, so A
 //   is determined to ~3e-10 relative by any backward-stable method (the conditional mean A z of
-//   realistic stencils to ~5e-12); tests/screens/test_model_construction.cpp holds the
+//   realistic stencils to ~5e-12); tests/optics/test_model_construction.cpp holds the
 //   construction to the direct one within those bounds.
 // STATE (per env, ~0.5 MB float + 0.5 MB for spline5): the screen as a ring of n columns (each
 // column's rows contiguous): an extrusion writes one column, the stencil's columns are
@@ -32,7 +32,7 @@
 // interpolation: phase[iy][ix] = S(iy, ix + s/δ), edge values replicated beyond the
 // screen ('nearest'). A zero remainder returns the stored screen exactly.
 //
-// Statistics (tests/screens/test_screen_statistics.cpp): with the reference's stencil (p = 0.5,
+// Statistics (tests/optics/test_screen_statistics.cpp): with the reference's stencil (p = 0.5,
 // extra pixels within ~10 columns of the edge) extruded screens keep the small scales and the
 // statistics along y, but lose large-scale structure along x (L0 = 10 m, after 2 widths:
 // D_x(120 px) about -18 %, tip/tilt-removed variance about +5 %, growing with distance; HCIPy

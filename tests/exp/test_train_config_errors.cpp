@@ -2,7 +2,7 @@
 // one, the allowed range or values).
 #include <gtest/gtest.h>
 
-#include "tests/config/temp_config.hpp"
+#include "tests/support/temp_config.hpp"
 
 #include <functional>
 #include <string>

@@ -2,7 +2,7 @@
 // (docs/reference-code.md R§5.2, checked against its numbers, not the struct), overrides, round trip, docs.
 #include <gtest/gtest.h>
 
-#include "tests/config/temp_config.hpp"
+#include "tests/support/temp_config.hpp"
 
 #include <algorithm>
 #include <cstdlib>

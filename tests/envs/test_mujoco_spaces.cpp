@@ -1,7 +1,7 @@
 // Observation and action spaces of the six tasks (M§2, §3).
 #include <limits>
 
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

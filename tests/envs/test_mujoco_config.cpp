@@ -11,7 +11,7 @@
 
 #include "core/error.hpp"
 #include "envs/mujoco_config_io.hpp"
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 #include "tests/support/generated_doc.hpp"
 
@@ -80,7 +80,7 @@ TEST(MujocoConfig, TomlRoundTrips) {
 }
 
 TEST(MujocoConfigDocs, DocsFileIsTheGeneratedReference) {
-  test::expect_generated_doc("docs/mujoco-config.md", mujoco_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_mujoco --gtest_filter=MujocoConfigDocs.*");
+  test::expect_generated_doc("docs/mujoco-config.md", mujoco_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_envs --gtest_filter=MujocoConfigDocs.*");
 }
 
 }  // namespace

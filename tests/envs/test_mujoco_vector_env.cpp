@@ -2,7 +2,7 @@
 // autoreset on termination and truncation.
 #include "core/rng.hpp"
 #include "envs/vector_env.hpp"
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

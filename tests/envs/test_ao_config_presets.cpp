@@ -1,7 +1,7 @@
 // Presets, overrides of every type, TOML round trip, the docs file.
 #include <gtest/gtest.h>
 
-#include "tests/config/temp_config.hpp"
+#include "tests/support/temp_config.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -264,7 +264,7 @@ TEST(ConfigRoundTrip, PresetsAndAwkwardValues) {
 }
 
 TEST(ConfigDocs, DocsFileIsTheGeneratedReference) {
-  test::expect_generated_doc("docs/config.md", ao_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_config --gtest_filter=ConfigDocs.*");
+  test::expect_generated_doc("docs/config.md", ao_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_envs --gtest_filter=ConfigDocs.*");
 }
 
 TEST(ConfigDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {

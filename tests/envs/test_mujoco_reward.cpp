@@ -2,7 +2,7 @@
 // reference's constants written out here (M§2 dt, §3 weights), compared with reward and info.
 #include <numeric>
 
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "core/error.hpp"
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

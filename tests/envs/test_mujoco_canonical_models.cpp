@@ -3,7 +3,7 @@
 #include <map>
 
 #include "core/rng.hpp"
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

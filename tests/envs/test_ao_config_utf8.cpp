@@ -2,7 +2,7 @@
 // config.toml written from it could not be read again (found by fuzz/fuzz_ao_config.cpp).
 #include <gtest/gtest.h>
 
-#include "tests/config/temp_config.hpp"
+#include "tests/support/temp_config.hpp"
 
 #include <string>
 

@@ -1,5 +1,5 @@
 // reset(seed): determinism, per-env streams, the noise of each task (M§1.3, §3).
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

@@ -1,7 +1,7 @@
 // Every way a configuration can be wrong, and what the error says.
 #include <gtest/gtest.h>
 
-#include "tests/config/temp_config.hpp"
+#include "tests/support/temp_config.hpp"
 
 #include <atomic>
 #include <filesystem>

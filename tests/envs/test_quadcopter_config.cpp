@@ -53,7 +53,7 @@ TEST(QuadcopterConfig, TomlRoundTrips) {
 }
 
 TEST(QuadcopterConfigDocs, DocsFileIsTheGeneratedReference) {
-  test::expect_generated_doc("docs/quadcopter-config.md", quadcopter_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_quadcopter --gtest_filter=QuadcopterConfigDocs.*");
+  test::expect_generated_doc("docs/quadcopter-config.md", quadcopter_config_reference_markdown(), "SAPPS_REGENERATE_DOCS=1 <build>/tests/test_envs --gtest_filter=QuadcopterConfigDocs.*");
 }
 
 }  // namespace

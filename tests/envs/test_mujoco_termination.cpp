@@ -2,7 +2,7 @@
 // quirk, and truncation at max_episode_steps (M§1.2, §3.2-3.4).
 #include <limits>
 
-#include "tests/mujoco/mujoco_test_util.hpp"
+#include "tests/envs/mujoco_test_util.hpp"
 
 namespace sapps {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "core/error.hpp"
 #include "exp/report.hpp"
-#include "tests/report/fake_runs.hpp"
+#include "tests/exp/fake_runs.hpp"
 
 namespace {
 

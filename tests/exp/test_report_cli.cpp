@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "tests/report/fake_runs.hpp"
+#include "tests/exp/fake_runs.hpp"
 #include "tests/support/cli_run.hpp"
 
 namespace {
