@@ -25,6 +25,7 @@ AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
   const auto& c = system_->config();
   const int p = c.detector.pixels;
   obs_space_ = Box::uniform({p * p}, 0.0, system_->observation_max(), c.observation.dtype);
+  if (c.detector.type == "pixel") noise_ = {c.detector.photons, c.detector.shot_noise, c.detector.read_noise};
   // Parsed once: quantise runs on every element of every observation.
   obs_dtype_ = c.observation.dtype == "float16"   ? ObsDtype::float16
                : c.observation.dtype == "float32" ? ObsDtype::float32
@@ -67,15 +68,7 @@ void AoEnv::quantise(const std::vector<double>& obs, std::vector<double>& out) c
 void AoEnv::finish_transition(Transition& out, bool count_step) {
   const auto& c = system_->config();
   std::vector<double> obs = last_.obs;
-  // Pixel detector noise: shot noise on the expected photo-electrons, then read noise.
-  if (c.detector.type == "pixel" && (c.detector.shot_noise || c.detector.read_noise > 0)) {
-    for (double& v : obs) {
-      double e = c.detector.photons * v;
-      if (c.detector.shot_noise) e = noise_rng_.poisson(e);
-      if (c.detector.read_noise > 0) e += c.detector.read_noise * noise_rng_.normal();
-      v = e / c.detector.photons;
-    }
-  }
+  if (noise_.active()) noise_.apply(obs, noise_rng_);  // a pixel detector's shot and read noise
   quantise(obs, out.obs);
   const auto& r = c.reward;
   double reward = r.coupling_weight * last_.coupling / system_->coupling_normaliser() - r.tilt_weight * last_.tilt_error;

@@ -83,19 +83,14 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
     const double w = fb.mode_field_radius > 0 ? fb.mode_field_radius : matched_mode_field_radius(D, f, sim.wavelength);
     modes_.push_back(gaussian_fiber_mode(focal_, w));
   }
-  const auto gram = mode_gram_matrix(modes_, focal_.pixel_area());
-  const size_t nm = modes_.size();
-  coupling_form_.resize(nm * nm);
-  for (size_t j = 0; j < nm; ++j)
-    for (size_t k = 0; k < nm; ++k)
-      coupling_form_[j * nm + k] = gram[j * nm + k] * std::polar(1.0, (modes_[k].beta - modes_[j].beta) * fb.length);
+  fiber_ = FiberCoupling(modes_, focal_.pixel_area(), fb.length);
 
   // Detector: P pixels per axis, each point-sampled at S x S sub-positions (S = 1: the reference's
   // point samples at pixel centres times the pixel area).
   const auto& det = config_.detector;
-  subsamples_ = det.type == "point" ? 1 : det.subsamples;
-  const Grid samples = Grid::symmetric(det.pixels * subsamples_, det.extent);
-  sample_area_ = samples.pixel_area();
+  const int subsamples = det.type == "point" ? 1 : det.subsamples;
+  const Grid samples = Grid::symmetric(det.pixels * subsamples, det.extent);
+  detector_ = Photodetector(det.pixels, subsamples, samples.pixel_area());
 
   ReadoutSpec spec;
   spec.pupil = pupil_;
@@ -237,22 +232,6 @@ const PupilReadout<Real>& AoSystem::strehl_readout() const {
   else return *strehl_d_;
 }
 
-double AoSystem::tilt_error(const std::vector<double>& obs) const {
-  const int n = config_.detector.pixels, w = config_.reward.tilt_edge_width;
-  double total = 0, left = 0, right = 0, low = 0, high = 0;
-  for (int iy = 0; iy < n; ++iy)
-    for (int ix = 0; ix < n; ++ix) {
-      const double p = obs[iy * n + ix];
-      total += p;
-      if (ix < w) left += p;
-      if (ix >= n - w) right += p;
-      if (iy < w) low += p;
-      if (iy >= n - w) high += p;
-    }
-  if (total <= 0) return 0;
-  return std::fabs(left - right) / total + std::fabs(low - high) / total;
-}
-
 template <typename Real>
 void AoSystem::measure(const Real* screen, const double* actuators, AoMeasurement& out) const {
   thread_local std::vector<double> poly, extra_d;
@@ -273,19 +252,10 @@ void AoSystem::measure(const Real* screen, const double* actuators, AoMeasuremen
   }
   readout<Real>().evaluate(screen, extra_ptr, poly_ptr, result);
 
-  // Coupling: power of the fibre output field, the Gram form over all guided modes.
-  const size_t nm = modes_.size();
-  std::complex<double> c = 0;
-  for (size_t j = 0; j < nm; ++j)
-    for (size_t k = 0; k < nm; ++k) c += std::conj(result.overlaps[j]) * result.overlaps[k] * coupling_form_[j * nm + k];
-  out.coupling = c.real();
-
-  // Detector pixels: sum of sub-sample powers.
-  const int p = config_.detector.pixels, s = subsamples_, ns = p * s;
-  out.obs.assign(size_t(p) * p, 0.0);
-  for (int ty = 0; ty < ns; ++ty)
-    for (int tx = 0; tx < ns; ++tx) out.obs[(ty / s) * p + tx / s] += std::norm(result.samples[ty * ns + tx]) * sample_area_;
-  out.tilt_error = tilt_error(out.obs);
+  // The fused readout gave the field's overlaps with the fibre modes and the detector's samples.
+  out.coupling = fiber_.power(result.overlaps.data());
+  detector_.bin(result.samples.data(), out.obs);
+  out.tilt_error = edge_band_tilt(out.obs, config_.detector.pixels, config_.reward.tilt_edge_width);
 
   out.strehl = -1;
   if ((sizeof(Real) == 4 ? bool(strehl_f_) : bool(strehl_d_))) {

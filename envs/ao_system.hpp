@@ -8,10 +8,13 @@
 #include <vector>
 
 #include "envs/ao_config.hpp"
+#include "optics/fiber_coupling.hpp"
 #include "optics/fiber_modes.hpp"
 #include "optics/grid.hpp"
 #include "optics/modal_dm.hpp"
+#include "optics/photodetector.hpp"
 #include "optics/pupil_readout.hpp"
+#include "optics/tilt_measure.hpp"
 
 namespace sapps {
 
@@ -64,8 +67,6 @@ class AoSystem {
   // and mirror (actuators in metres; null = flat mirror).
   template <typename Real>
   void measure(const Real* screen, const double* actuators, AoMeasurement& out) const;
-  // Tilt error of a detector image (reference edge-width definition).
-  double tilt_error(const std::vector<double>& obs) const;
 
  private:
   template <typename Real>
@@ -85,9 +86,8 @@ class AoSystem {
   std::vector<double> action_weights_;
   int action_dim_ = 0;
   std::vector<FiberMode> modes_;
-  std::vector<std::complex<double>> coupling_form_;  // H_jk = G_jk exp(i(β_k − β_j)L)
-  int subsamples_ = 1;
-  double sample_area_ = 0;
+  FiberCoupling fiber_;
+  Photodetector detector_;
   std::unique_ptr<PupilReadout<float>> readout_f_, strehl_f_;
   std::unique_ptr<PupilReadout<double>> readout_d_, strehl_d_;
   double unaberrated_coupling_ = 0, coupling_normaliser_ = 0, observation_max_ = 0;
