@@ -8,47 +8,10 @@
 #include <cstring>
 #include <type_traits>
 
-#if defined(__AVX__) && defined(__FMA__)
-#include <immintrin.h>
-#endif
-
+#include "core/simd.hpp"
 #include "optics/infinite_screen.hpp"
 
 namespace sapps::screen_kernels {
-
-
-#if defined(__AVX__) && defined(__FMA__)
-template <class Real>
-struct Simd;
-template <>
-struct Simd<float> {
-  using V = __m256;
-  static constexpr int kWidth = 8;
-  static V load(const float* p) { return _mm256_load_ps(p); }
-  static V loadu(const float* p) { return _mm256_loadu_ps(p); }
-  static void store(float* p, V v) { _mm256_store_ps(p, v); }
-  static void storeu(float* p, V v) { _mm256_storeu_ps(p, v); }
-  static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
-  static V broadcast(const float* p) { return _mm256_broadcast_ss(p); }
-  static V set1(float x) { return _mm256_set1_ps(x); }
-  static V mul(V a, V b) { return _mm256_mul_ps(a, b); }
-  static V fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
-};
-template <>
-struct Simd<double> {
-  using V = __m256d;
-  static constexpr int kWidth = 4;
-  static V load(const double* p) { return _mm256_load_pd(p); }
-  static V loadu(const double* p) { return _mm256_loadu_pd(p); }
-  static void store(double* p, V v) { _mm256_store_pd(p, v); }
-  static void storeu(double* p, V v) { _mm256_storeu_pd(p, v); }
-  static V sub(V a, V b) { return _mm256_sub_pd(a, b); }
-  static V broadcast(const double* p) { return _mm256_broadcast_sd(p); }
-  static V set1(double x) { return _mm256_set1_pd(x); }
-  static V mul(V a, V b) { return _mm256_mul_pd(a, b); }
-  static V fma(V a, V b, V c) { return _mm256_fmadd_pd(a, b, c); }
-};
-#endif
 
 // ---------------------------------------------------------------------------------------------
 // Extrusion: acc[g][q][0..R) += Σ_{c < cols} block_g[c·R .. c·R + R) · x_q[c] for G row panels
