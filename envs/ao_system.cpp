@@ -108,13 +108,8 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
   if (float32()) readout_f_ = std::make_unique<PupilReadout<float>>(spec);
   else readout_d_ = std::make_unique<PupilReadout<double>>(spec);
   if (want_strehl) {
-    // Strehl: the on-axis focal field at the science wavelength, one sample with no fibre modes.
-    spec.wavelength = sim.science_wavelength;
-    spec.focal_functions.clear();
-    spec.sample_x = spec.sample_y = {0.0};
-    spec.screen_scale = sim.wavelength / sim.science_wavelength;
-    if (float32()) strehl_f_ = std::make_unique<PupilReadout<float>>(spec);
-    else strehl_d_ = std::make_unique<PupilReadout<double>>(spec);
+    if (float32()) strehl_f_ = std::make_unique<StrehlMeter<float>>(spec, sim.science_wavelength);
+    else strehl_d_ = std::make_unique<StrehlMeter<double>>(spec, sim.science_wavelength);
   }
 
   // Unaberrated references: flat mirror, no atmosphere.
@@ -227,7 +222,7 @@ const PupilReadout<Real>& AoSystem::readout() const {
 }
 
 template <typename Real>
-const PupilReadout<Real>& AoSystem::strehl_readout() const {
+const StrehlMeter<Real>& AoSystem::strehl_meter() const {
   if constexpr (sizeof(Real) == 4) return *strehl_f_;
   else return *strehl_d_;
 }
@@ -268,18 +263,14 @@ void AoSystem::measure(const Real* screen, const double* actuators, AoMeasuremen
       mirror_phase(actuators, lsci, poly, extra_d);
       if (!poly.empty()) sp = poly.data();
       if (!extra_d.empty()) {
-        // extra maps are in radians at λ_sci already; undo the screen scale applied by the readout
+        // the mirror's maps are radians at λ_sci already: to the meter's sensing-wavelength radians
         const double undo = config_.sim.science_wavelength / config_.sim.wavelength;
         extra.resize(extra_d.size());
         for (size_t i = 0; i < extra_d.size(); ++i) extra[i] = Real(extra_d[i] * undo);
         se = extra.data();
       }
     }
-    ReadoutResult sr;
-    strehl_readout<Real>().evaluate(screen, se, sp, sr);
-    // On-axis intensity relative to the unaberrated one: |Σ E|² / |Σ A|².
-    const double ref = amplitude_ * aperture_pixels_ * pupil_.pixel_area() / (lsci * focal_length_);
-    out.strehl = std::norm(sr.samples[0]) / (ref * ref);
+    out.strehl = strehl_meter<Real>().ratio(screen, se, sp);
   }
 }
 

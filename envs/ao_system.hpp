@@ -14,6 +14,7 @@
 #include "optics/modal_dm.hpp"
 #include "optics/photodetector.hpp"
 #include "optics/pupil_readout.hpp"
+#include "optics/strehl_meter.hpp"
 #include "optics/tilt_measure.hpp"
 
 namespace sapps {
@@ -72,7 +73,7 @@ class AoSystem {
   template <typename Real>
   const PupilReadout<Real>& readout() const;
   template <typename Real>
-  const PupilReadout<Real>& strehl_readout() const;
+  const StrehlMeter<Real>& strehl_meter() const;
   void mirror_phase(const double* actuators, double wavelength, std::vector<double>& poly, std::vector<double>& extra) const;
 
   AoConfig config_;
@@ -88,8 +89,10 @@ class AoSystem {
   std::vector<FiberMode> modes_;
   FiberCoupling fiber_;
   Photodetector detector_;
-  std::unique_ptr<PupilReadout<float>> readout_f_, strehl_f_;
-  std::unique_ptr<PupilReadout<double>> readout_d_, strehl_d_;
+  std::unique_ptr<PupilReadout<float>> readout_f_;
+  std::unique_ptr<PupilReadout<double>> readout_d_;
+  std::unique_ptr<StrehlMeter<float>> strehl_f_;
+  std::unique_ptr<StrehlMeter<double>> strehl_d_;
   double unaberrated_coupling_ = 0, coupling_normaliser_ = 0, observation_max_ = 0;
   std::vector<double> unaberrated_obs_;
   std::unique_ptr<StaticScreenGenerator> static_screens_;

@@ -1,14 +1,16 @@
 // The optical elements at the end of the AO chain, on their own: the fibre's guided power from mode
-// overlaps, the photodetector's binning and noise, and the edge-band tilt measure.
+// overlaps, the photodetector's binning and noise, the edge-band tilt measure and the Strehl meter.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <complex>
 #include <numeric>
 
+#include "optics/aperture.hpp"
 #include "optics/fiber_coupling.hpp"
 #include "optics/grid.hpp"
 #include "optics/photodetector.hpp"
+#include "optics/strehl_meter.hpp"
 #include "optics/tilt_measure.hpp"
 
 namespace sapps {
@@ -91,6 +93,46 @@ TEST(EdgeBandTilt, BalancedLightIsZeroAndOneSidedLightIsOne) {
   corner[0] = 1.0;                                        // bottom-left: both axes
   EXPECT_DOUBLE_EQ(edge_band_tilt(corner, n, 2), 2.0);
   EXPECT_EQ(edge_band_tilt(std::vector<double>(size_t(n * n), 0.0), n, 1), 0.0);  // no light
+}
+
+}  // namespace
+}  // namespace sapps
+
+namespace sapps {
+namespace {
+
+// The on-axis Strehl meter: 1 for a flat (or piston-only) wavefront, and for a small random phase the
+// Maréchal value exp(−σ²) of its piston-removed variance at the science wavelength.
+TEST(StrehlMeter, FlatIsOneAndASmallPhaseFollowsMarechal) {
+  const Grid pupil = Grid::symmetric(64, 0.5);
+  ReadoutSpec spec;
+  spec.pupil = pupil;
+  spec.aperture = circular_aperture(pupil, 0.5);
+  int inside = 0;
+  for (double v : spec.aperture) inside += v != 0;
+  spec.amplitude = 1.0 / std::sqrt(inside * pupil.pixel_area());
+  spec.wavelength = 2.2e-6;  // sensing
+  spec.focal_length = 1.8;
+  spec.focal = Grid::symmetric(16, 50e-6);
+  spec.polynomial_degree = 0;
+  const double science = 1.55e-6;
+  const StrehlMeter<double> meter(spec, science);
+  EXPECT_NEAR(meter.ratio(nullptr, nullptr, nullptr), 1.0, 1e-12);
+  std::vector<double> piston(size_t(pupil.n * pupil.n), 0.7);
+  EXPECT_NEAR(meter.ratio(piston.data(), nullptr, nullptr), 1.0, 1e-12);
+  // A tilt of ≈ 0.23 rad rms at the sensing wavelength, ≈ 0.33 rad at λ_sci (Strehl ≈ 0.9).
+  std::vector<double> phase(size_t(pupil.n * pupil.n));
+  const auto x = pupil.coords();
+  for (int iy = 0; iy < pupil.n; ++iy)
+    for (int ix = 0; ix < pupil.n; ++ix) phase[size_t(iy * pupil.n + ix)] = 0.4 * (x[size_t(ix)] + 0.6 * x[size_t(iy)]) / 0.25;
+  double mean = 0, sq = 0;
+  for (size_t p = 0; p < phase.size(); ++p) mean += spec.aperture[p] * phase[p];
+  mean /= inside;
+  for (size_t p = 0; p < phase.size(); ++p) sq += spec.aperture[p] * (phase[p] - mean) * (phase[p] - mean);
+  const double sigma_sci = std::sqrt(sq / inside) * spec.wavelength / science;
+  const double strehl = meter.ratio(phase.data(), nullptr, nullptr);
+  EXPECT_LT(strehl, 1.0);
+  EXPECT_NEAR(strehl, std::exp(-sigma_sci * sigma_sci), 0.01);  // Maréchal holds to O(σ⁴)
 }
 
 }  // namespace
