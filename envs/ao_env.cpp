@@ -25,6 +25,7 @@ AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
   const auto& c = system_->config();
   const int p = c.detector.pixels;
   obs_space_ = Box::uniform({p * p}, 0.0, system_->observation_max(), c.observation.dtype);
+  refuse_out_of_range_ = c.action.out_of_range == "error";
   if (c.detector.type == "pixel") noise_ = {c.detector.photons, c.detector.shot_noise, c.detector.read_noise};
   // Parsed once: quantise runs on every element of every observation.
   obs_dtype_ = c.observation.dtype == "float16"   ? ObsDtype::float16
@@ -40,7 +41,7 @@ std::vector<double> AoEnv::clip_action(const std::vector<double>& action) const 
   std::vector<double> a = action;
   for (size_t i = 0; i < a.size(); ++i) {
     if (std::fabs(a[i]) <= b) continue;
-    if (system_->config().action.out_of_range == "error") {
+    if (refuse_out_of_range_) {
       std::ostringstream msg;
       msg << "action[" << i << "] = " << a[i] << " is outside [-" << b << ", " << b << "]";
       throw InputError(msg.str());

@@ -55,6 +55,7 @@ class AoEnv : public Env {
   int index_;
   Box obs_space_, action_space_;
   enum class ObsDtype { float16, float32, float64 } obs_dtype_ = ObsDtype::float64;  // observation.dtype
+  bool refuse_out_of_range_ = false;  // action.out_of_range = error (else clip)
   DetectorNoise noise_;  // inactive unless detector.type = pixel with shot or read noise
   mutable Rng screen_rng_;  // mutable: the first screen is drawn on first use
   Rng noise_rng_;

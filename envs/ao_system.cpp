@@ -28,6 +28,7 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
 
   // Deformable mirror.
   const auto& dm = config_.dm;
+  surface_std_normalised_ = dm.normalisation == "reference_std";  // parsed once: read every step
   if (dm.type == "modal") {
     ModalDmBasis basis;
     const ModeNormalisation norm = dm.normalisation == "reference_std" ? ModeNormalisation::peak_to_peak_full_grid
@@ -183,7 +184,7 @@ void AoSystem::actuators_from_action(const double* action, double* act) const {
     for (int i = 0; i < action_dim_; ++i) act[i] = action[i] * dm.actuator_stroke;
     return;
   }
-  if (dm.normalisation == "reference_std") {
+  if (surface_std_normalised_) {
     act[0] = dm.piston_weight;
     for (int i = 0; i < action_dim_; ++i) act[i + 1] = action[i] / action_weights_[i];
     const double s = modal_dm_->surface_std_full_grid(act);

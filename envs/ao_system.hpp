@@ -85,6 +85,7 @@ class AoSystem {
   std::unique_ptr<ModalDm> modal_dm_;
   std::unique_ptr<ZonalDmModel> zonal_dm_;
   std::vector<double> action_weights_;
+  bool surface_std_normalised_ = false;  // dm.normalisation = reference_std
   int action_dim_ = 0;
   std::vector<FiberMode> modes_;
   FiberCoupling fiber_;
