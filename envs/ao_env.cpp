@@ -69,7 +69,7 @@ void AoEnv::quantise(const std::vector<double>& obs, std::vector<double>& out) c
 void AoEnv::finish_transition(Transition& out, bool count_step) {
   const auto& c = system_->config();
   std::vector<double> obs = last_.obs;
-  if (noise_.active()) noise_.apply(obs, noise_rng_);  // a pixel detector's shot and read noise
+  noise_.apply(obs, noise_rng_);  // a pixel detector's shot and read noise, if any
   quantise(obs, out.obs);
   const auto& r = c.reward;
   double reward = r.coupling_weight * last_.coupling / system_->coupling_normaliser() - r.tilt_weight * last_.tilt_error;

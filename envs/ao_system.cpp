@@ -11,6 +11,7 @@
 #include "optics/shack_hartmann.hpp"
 #include "optics/static_screen.hpp"
 #include "optics/tikhonov.hpp"
+#include "optics/tilt_measure.hpp"
 #include "optics/zernike.hpp"
 #include "optics/zonal_dm.hpp"
 
@@ -31,8 +32,8 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
   surface_std_normalised_ = dm.normalisation == "reference_std";  // parsed once: read every step
   if (dm.type == "modal") {
     ModalDmBasis basis;
-    const ModeNormalisation norm = dm.normalisation == "reference_std" ? ModeNormalisation::peak_to_peak_full_grid
-                                                                       : ModeNormalisation::rms_in_aperture;
+    const ModeNormalisation norm =
+        surface_std_normalised_ ? ModeNormalisation::peak_to_peak_full_grid : ModeNormalisation::rms_in_aperture;
     if (dm.basis == "zernike") {
       basis = zernike_dm_basis(pupil_, aperture_, D, dm.num_modes, 1, norm);
     } else {
@@ -76,7 +77,6 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
   // Fibre.
   const auto& fb = config_.fiber;
   const double f = fb.focal_length > 0 ? fb.focal_length : D / (2 * fb.numerical_aperture);
-  focal_length_ = f;
   focal_ = Grid::symmetric(fb.focal_pixels, fb.focal_extent);
   if (fb.type == "step_index") {
     modes_ = step_index_fiber_modes(focal_, fb.core_radius, fb.numerical_aperture, sim.wavelength);

@@ -15,7 +15,6 @@
 #include "optics/photodetector.hpp"
 #include "optics/pupil_readout.hpp"
 #include "optics/strehl_meter.hpp"
-#include "optics/tilt_measure.hpp"
 
 namespace sapps {
 
@@ -81,7 +80,6 @@ class AoSystem {
   std::vector<double> aperture_;
   int aperture_pixels_ = 0;
   double amplitude_ = 0;
-  double focal_length_ = 0;
   std::unique_ptr<ModalDm> modal_dm_;
   std::unique_ptr<ZonalDmModel> zonal_dm_;
   std::vector<double> action_weights_;

@@ -18,7 +18,6 @@ class FiberCoupling {
   // pixel_area: of the focal grid the modes are sampled on; length: the fibre's, in metres.
   FiberCoupling(const std::vector<FiberMode>& modes, double pixel_area, double length);
   double power(const std::complex<double>* overlaps) const;  // overlaps: one per mode
-  size_t modes() const { return n_; }
 
  private:
   size_t n_ = 0;

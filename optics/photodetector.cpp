@@ -10,6 +10,7 @@ void Photodetector::bin(const std::complex<double>* samples, std::vector<double>
 }
 
 void DetectorNoise::apply(std::vector<double>& pixels, Rng& rng) const {
+  if (!active()) return;
   for (double& v : pixels) {
     double e = photons * v;
     if (shot) e = rng.poisson(e);

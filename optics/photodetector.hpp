@@ -16,7 +16,6 @@ class Photodetector {
   Photodetector(int pixels, int subsamples, double sample_area) : p_(pixels), s_(subsamples), area_(sample_area) {}
   // samples: (P·S)² complex fields, row-major; pixels: P² values.
   void bin(const std::complex<double>* samples, std::vector<double>& pixels) const;
-  int pixels() const { return p_; }
 
  private:
   int p_ = 0, s_ = 1;
@@ -28,7 +27,8 @@ struct DetectorNoise {
   bool shot = false;       // Poisson noise on photons · value
   double read_noise = 0;   // electrons rms
   bool active() const { return shot || read_noise > 0; }
-  // value ← (Poisson(photons · value) + read_noise · N(0, 1)) / photons, per pixel, drawing from rng.
+  // value ← (Poisson(photons · value) + read_noise · N(0, 1)) / photons, per pixel, drawing from rng;
+  // nothing (and no draw) when inactive.
   void apply(std::vector<double>& pixels, Rng& rng) const;
 };
 

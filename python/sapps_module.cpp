@@ -99,8 +99,7 @@ class PyVectorEnv {
     if (n < 1 || n > 4096) throw ConfigError("num_envs", "must be in [1, 4096], got " + std::to_string(n));
     PresetEnvs p = make_preset_envs(preset, overrides, config_dir, n, stack);  // one model for the n envs
     kind_ = p.kind;
-    std::vector<std::unique_ptr<Env>> envs = std::move(p.envs);
-    envs_ = std::make_unique<VectorEnv>(std::move(envs), threads);
+    envs_ = std::make_unique<VectorEnv>(std::move(p.envs), threads);
     obs_dim_ = envs_->observation_space().size();
     act_dim_ = envs_->action_space().size();
     obs_.resize(size_t(n) * obs_dim_);

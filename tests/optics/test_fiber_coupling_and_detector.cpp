@@ -69,6 +69,13 @@ TEST(Photodetector, ShotAndReadNoiseHaveTheirMeansAndVariances) {
   const DetectorNoise noise{1000.0, true, 5.0};
   ASSERT_TRUE(noise.active());
   EXPECT_FALSE((DetectorNoise{1000.0, false, 0.0}).active());
+  {
+    std::vector<double> quiet(4, 0.02);
+    Rng untouched(7, 1), reference(7, 1);
+    DetectorNoise{1000.0, false, 0.0}.apply(quiet, untouched);  // inactive: the values and the stream stay
+    EXPECT_EQ(quiet, std::vector<double>(4, 0.02));
+    EXPECT_EQ(untouched.normal(), reference.normal());
+  }
   Rng rng(7, 1);
   const int n = 200000;
   std::vector<double> v(size_t(n), 0.02);  // 20 photo-electrons expected per pixel
