@@ -34,11 +34,11 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(Torch REQUIRED)  # Debian's libtorch-dev (CPU); used only by rl/
-find_package(mujoco REQUIRED)  # Debian's libmujoco-dev (2.2.2); used by envs/mujoco_*
+find_package(mujoco REQUIRED)  # Debian's libmujoco-dev (2.2.2); used by envs/mujoco/
 
 # One static library per floor; each floor links only the floors below it.
 function(sapps_floor name dir)
-  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.cpp)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/${dir}/*.cpp ${CMAKE_SOURCE_DIR}/${dir}/*/*.cpp)  # a floor and its task folders
   if(srcs)
     add_library(${name} STATIC ${srcs})
     target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR})
@@ -68,9 +68,14 @@ sapps_floor(sapps_rl rl sapps_envs sapps_deploy ${TORCH_LIBRARIES})
 set_source_files_properties(${CMAKE_SOURCE_DIR}/rl/adam_kernel.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # exp/'s configs need no LibTorch: they are their own library, so that programs and tests that only
 # read configs do not load it (Torch's CMake forces libtorch_cpu into every binary that links it).
+# The task registry and its specs are here too: the Python module asks them for its envs.
+file(GLOB task_srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/exp/tasks/*.cpp)
 set(exp_config_srcs ${CMAKE_SOURCE_DIR}/exp/train_config_io.cpp ${CMAKE_SOURCE_DIR}/exp/report.cpp
                     ${CMAKE_SOURCE_DIR}/exp/config_diff.cpp
-                    ${CMAKE_SOURCE_DIR}/exp/tensorboard_writer.cpp)
+                    ${CMAKE_SOURCE_DIR}/exp/tensorboard_writer.cpp
+                    ${CMAKE_SOURCE_DIR}/exp/task_config_list.cpp ${CMAKE_SOURCE_DIR}/exp/task_registry.cpp
+                    ${CMAKE_SOURCE_DIR}/exp/env_presets.cpp
+                    ${CMAKE_SOURCE_DIR}/exp/train_envs.cpp ${task_srcs})
 add_library(sapps_exp_config STATIC ${exp_config_srcs})
 target_include_directories(sapps_exp_config PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(sapps_exp_config PUBLIC sapps_envs)

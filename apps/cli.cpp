@@ -8,7 +8,8 @@
 #include <iostream>
 
 #include "core/error.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "exp/task_config.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps::cli {
@@ -37,7 +38,7 @@ AoConfig load_config(const ConfigOptions& options) {
   if (!names_training_config(options.config, config_dir()))
     return load_ao_config(options.config, options.sets, config_dir());
   const TrainConfig t = load_train_config(options.config, options.sets, config_dir());
-  if (t.env.kind != "ao")
+  if (!task_config(t.env.kind).is_ao())
     throw ConfigError(options.config, "a training config of env.kind " + t.env.kind + "; this command takes an AO env");
   return t.ao;
 }

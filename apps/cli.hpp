@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_env.hpp"
 
 namespace sapps::cli {
 

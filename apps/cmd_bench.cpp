@@ -1,17 +1,15 @@
-// sapps bench env: time env.step on one thread (warm-up excluded). --config names an AO preset
-// (thesis, physical, a .toml file), a MuJoCo one (mujoco/halfcheetah, ...) or a quadcopter one
-// (quadcopter/hover, quadcopter/hover_realistic).
+// sapps bench env: time env.step on one thread (warm-up excluded). --config names an env preset of
+// any task (thesis, physical, a .toml file, mujoco/halfcheetah, quadcopter/hover, toy/reach: the
+// task registry, exp/task_registry.hpp) or a training preset, whose AO env is timed.
 #include <algorithm>
 #include <memory>
 
 #include "apps/cli.hpp"
 #include "core/rng.hpp"
 #include "core/timer.hpp"
-#include "envs/ao_env.hpp"
-#include "envs/mujoco_config_io.hpp"
-#include "envs/mujoco_env.hpp"
-#include "envs/quadcopter_config_io.hpp"
-#include "envs/quadcopter_env.hpp"
+#include "envs/ao/ao_env.hpp"
+#include "exp/env_presets.hpp"
+#include "exp/train_config_io.hpp"
 
 namespace sapps::cli {
 
@@ -25,7 +23,7 @@ void add_bench_commands(CLI::App& app) {
   auto* bench = app.add_subcommand("bench", "speed measurements");
   bench->require_subcommand(1);
   auto* env_cmd = bench->add_subcommand("env", "microseconds per env.step, one thread");
-  add_config_options(env_cmd, o->config, "; also mujoco/TASK and quadcopter/NAME env presets");
+  add_config_options(env_cmd, o->config, "; also the env presets of the other tasks (mujoco/TASK, quadcopter/NAME, toy/NAME)");
   env_cmd->add_option("--steps", o->steps, "timed steps")->capture_default_str();
   env_cmd->add_option("--warmup", o->warmup, "untimed steps first")->capture_default_str();
   env_cmd->callback([o] {
@@ -54,34 +52,21 @@ void add_bench_commands(CLI::App& app) {
                             {"steps_per_s", 1e6 * double(times.size()) / total},
                             {"steps", int(times.size())}};
     };
-    if (o->config.config.rfind("mujoco/", 0) == 0) {
-      const MujocoConfig c = load_mujoco_config(o->config.config, o->config.sets, config_dir());
-      Timer build;
-      auto env = MujocoEnv::create(c, 0, 0);
-      const double construct_us = build.elapsed_us();
-      nlohmann::json j = time_steps(*env, 0);
-      j["construct_us"] = construct_us;
-      j["task"] = c.task;
-      print_json(j);
-      return;
-    }
-    if (o->config.config.rfind("quadcopter/", 0) == 0) {
-      const QuadcopterConfig c = load_quadcopter_config(o->config.config, o->config.sets, config_dir());
-      QuadcopterEnv env(c, 0);
-      nlohmann::json j = time_steps(env, uint64_t(c.sim.seed));
-      j["realistic"] = c.realistic.enabled;
-      print_json(j);
-      return;
-    }
-    const AoConfig c = load_config(o->config);
+    // A training preset or file: its AO env (cli.cpp's load_config); anything else: the env preset's task.
     Timer build;
-    auto system = std::make_shared<const AoSystem>(c);
-    auto env = AoEnv::create(system, 0, uint64_t(c.sim.seed));
+    PresetEnv p;
+    if (names_training_config(o->config.config, config_dir())) {
+      const AoConfig c = load_config(o->config);
+      p.env = AoEnv::create(std::make_shared<const AoSystem>(c), 0, uint64_t(c.sim.seed));
+      p.seed = uint64_t(c.sim.seed);
+      p.facts = {{"precision", c.sim.precision}, {"velocity", c.atmosphere.velocity}};
+    } else {
+      p = make_preset_env(o->config.config, o->config.sets, config_dir());
+    }
     const double construct_us = build.elapsed_us();
-    nlohmann::json j = time_steps(*env, uint64_t(c.sim.seed));
+    nlohmann::json j = time_steps(*p.env, p.seed);
     j["construct_us"] = construct_us;
-    j["precision"] = c.sim.precision;
-    j["velocity"] = c.atmosphere.velocity;
+    j.update(p.facts);
     print_json(j);
   });
 }

@@ -4,8 +4,8 @@
 
 #include "apps/cli.hpp"
 #include "core/error.hpp"
-#include "envs/ao_env.hpp"
-#include "envs/env_presets.hpp"
+#include "envs/ao/ao_env.hpp"
+#include "exp/env_presets.hpp"
 
 namespace sapps::cli {
 namespace {

@@ -3,7 +3,7 @@
 
 #include "apps/cli.hpp"
 #include "core/rng.hpp"
-#include "envs/ao_render.hpp"
+#include "envs/ao/ao_render.hpp"
 
 namespace sapps::cli {
 

@@ -6,7 +6,7 @@
 
 #include "apps/cli.hpp"
 #include "core/error.hpp"
-#include "envs/plant_link.hpp"
+#include "envs/plant/plant_link.hpp"
 
 int main(int argc, char** argv) {
   using namespace sapps;

@@ -44,10 +44,10 @@
 #include <vector>
 
 #include "core/rng.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/ao/ao_env.hpp"
 #include "envs/env.hpp"
-#include "envs/frame_stack.hpp"
+#include "envs/ao/frame_stack.hpp"
 #include "envs/vector_env.hpp"
 #include "rl/networks.hpp"
 #include "rl/ppo.hpp"

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "core/rng.hpp"
-#include "envs/mujoco_env.hpp"
+#include "envs/mujoco/mujoco_env.hpp"
 #include "envs/vector_env.hpp"
 
 namespace sapps {

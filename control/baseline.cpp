@@ -5,7 +5,7 @@
 
 #include "control/controller.hpp"
 #include "core/error.hpp"
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_env.hpp"
 
 namespace sapps {
 

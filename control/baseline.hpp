@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/ao_system.hpp"
+#include "envs/ao/ao_system.hpp"
 
 namespace sapps {
 

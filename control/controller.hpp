@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_env.hpp"
 
 namespace sapps {
 

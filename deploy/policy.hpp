@@ -1,7 +1,7 @@
 #pragma once
 // The real-time policy runtime: a deterministic action a = clip(μ(s)) from a `.sapps` file, with no
 // LibTorch and no allocation after construction. For an ao policy it keeps the frame stack itself
-// (the last `stack` observations and the actions applied, as envs/frame_stack.hpp builds the state),
+// (the last `stack` observations and the actions applied, as envs/ao/frame_stack.hpp builds the state),
 // so the caller passes each raw observation of the env:
 //
 //   sapps::Policy policy = sapps::Policy::load("policy.sapps");

@@ -4,7 +4,7 @@
 #include <exception>
 
 #include "core/error.hpp"
-#include "envs/plant_link.hpp"
+#include "envs/plant/plant_link.hpp"
 
 namespace sapps {
 

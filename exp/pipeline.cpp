@@ -10,6 +10,7 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "exp/run_folder.hpp"
+#include "exp/task_config.hpp"
 #include "exp/train_config_io.hpp"
 #include "exp/train_run.hpp"
 
@@ -164,7 +165,7 @@ nlohmann::json run_pipeline(const Pipeline& p, const std::string& base_override,
       result = read_json_file(dir + "/result.json");
     } else {
       bool resume = fs::is_regular_file(dir + "/checkpoint.pt");
-      if (resume && c.env.kind == "plant") set_aside(dir, progress), resume = false;
+      if (resume && !task_config(c.env.kind).replayable()) set_aside(dir, progress), resume = false;
       progress << "pipeline: stage " << k + 1 << " (" << s.name << ", env.kind = " << c.env.kind << ")"
                << (previous.empty() ? "" : " from " + previous) << (resume ? ", resumed" : "") << "\n";
       result = run_training(c, stage_seed, dir, resume, progress, tty, previous);

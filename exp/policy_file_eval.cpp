@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "deploy/policy.hpp"
+#include "exp/task_config.hpp"
 #include "exp/train_envs.hpp"
 #include "exp/train_run.hpp"
 
@@ -75,7 +76,7 @@ nlohmann::json evaluate_policy_file(const std::string& policy_file, const std::s
   if (episodes < 0) throw ConfigError("--episodes", "must be >= 0");
   const int n = episodes > 0 ? episodes : c.eval.episodes;
   const TrainEnvs envs(c);
-  if (envs.is_plant()) throw InputError("eval-policy runs simulated envs; a plant is flown with `sapps run`");
+  if (envs.is_single_env()) throw InputError("eval-policy runs simulated envs; a plant is flown with `sapps run`");
   Policy policy = Policy::load(policy_file);
   std::optional<Policy> reference, shadow;
   if (!reference_file.empty()) reference.emplace(Policy::load(reference_file)), shadow.emplace(Policy::load(policy_file));
@@ -97,7 +98,7 @@ nlohmann::json evaluate_policy_file(const std::string& policy_file, const std::s
   j["policy"] = policy_file;
   j["episodes"] = n;
   j["steps"] = own.steps;
-  if (c.env.kind == "ao") j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", n))["coupling_mean"];
+  if (task_config(c.env.kind).is_ao()) j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", n))["coupling_mean"];
   if (reference) {
     nlohmann::json r = ref.json(n);
     r["policy"] = reference_file;

@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "exp/config_diff.hpp"
+#include "exp/task_config.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps {
@@ -51,10 +52,8 @@ ExperimentKey experiment_of(const TrainConfig& c, const std::string& variant) {
     std::get<0>(k) = variant + ": " + std::get<0>(k);
     return k;
   }
-  if (c.env.kind == "plant") return {"plant" + algo, -1.0, -1.0};
-  if (c.env.kind == "mujoco") return {"mujoco " + c.mujoco.task + algo, -1.0, -1.0};
-  if (c.env.kind == "quadcopter") return {std::string("quadcopter") + (c.quadcopter.realistic.enabled ? " realistic" : "") + algo, -1.0, -1.0};
-  return {c.ao.atmosphere.mode + algo, c.ao.atmosphere.velocity, c.ao.atmosphere.r0};
+  const TaskConfig::Experiment e = task_config(c.env.kind).experiment(c);
+  return {e.name + algo, e.velocity, e.r0};
 }
 
 std::string experiment_label(const ExperimentKey& k) {
@@ -350,7 +349,7 @@ ReportTable build_report(const std::vector<std::string>& dirs, const ReportOptio
     // The same test screens for every method of a seed: each distinct seed once. The classical
     // controllers drive the AO env only: other envs' experiments get no reference rows.
     for (const auto& controller : options.references) {
-      if (first->config.env.kind != "ao") break;
+      if (!task_config(first->config.env.kind).is_ao()) break;
       ReportRow row = row_for(key);
       row.kind = controller;
       row.method = reference_label(controller);

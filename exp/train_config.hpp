@@ -6,9 +6,10 @@
 #include <cstdint>
 #include <string>
 
-#include "envs/ao_config.hpp"
-#include "envs/mujoco_config.hpp"
-#include "envs/quadcopter_config.hpp"
+#include "core/typed_store.hpp"
+#include "envs/ao/ao_config.hpp"
+#include "envs/mujoco/mujoco_config.hpp"
+#include "envs/quadcopter/quadcopter_config.hpp"
 #include "rl/offpolicy_config.hpp"
 #include "rl/ppo_config.hpp"
 
@@ -24,6 +25,7 @@ struct TrainConfig {
   AoConfig ao;                        // env.kind = ao: the env's own keys (sections sim, atmosphere, dm, ...)
   MujocoConfig mujoco;                // env.kind = mujoco: the [mujoco] section
   QuadcopterConfig quadcopter;        // env.kind = quadcopter: the [quadcopter] section
+  TypedStore tasks;                   // the sections of tasks added through exp/task_registry.cpp ([toy])
   // env.kind = plant: where the plant is (a command sapps starts, or a TCP address) and how long each
   // reply may take. The plant announces its spaces; it is one env, and test episodes fly one by one.
   struct Plant {

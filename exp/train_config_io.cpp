@@ -12,9 +12,10 @@
 #include "core/error.hpp"
 #include "core/file_probe.hpp"
 #include "core/preset_file.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/mujoco_config_io.hpp"
-#include "envs/quadcopter_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/mujoco/mujoco_config_io.hpp"
+#include "envs/quadcopter/quadcopter_config_io.hpp"
+#include "exp/task_config.hpp"
 
 namespace sapps {
 namespace {
@@ -32,7 +33,7 @@ using config_detail::toml_quote;
 std::vector<ConfigKey<TrainConfig>> train_keys() {
   return {
     // [env]
-    KEY(env, kind, {}, "ao|mujoco|quadcopter|plant", "ao: the WSL-AO env, frame-stacked (the AO sections of the file); mujoco: a MuJoCo task (the [mujoco] section, docs/mujoco-config.md); quadcopter: the hover task (the [quadcopter] section, docs/quadcopter-config.md); plant: an external plant over the plant protocol (the [plant] section, docs/plant-protocol.md)"),
+    KEY(env, kind, {}, task_kind_choices(), task_kind_doc()),
     KEY(env, preset, {}, "", "ao: the AO env preset (a configs/ name such as thesis, or a .toml path) loaded before the file's AO sections"),
     KEY(env, stack, closed(1, 64), "", "ao: frame stack k of observations and actions (R§4.1)"),
 
@@ -151,14 +152,12 @@ const ConfigRegistry<TrainConfig>& own_registry() {
   return registry;
 }
 
-// Every key a training file or override may name: TrainConfig's, then the AO env's (c.ao) and the
-// MuJoCo task's (c.mujoco).
+// Every key a training file or override may name: TrainConfig's, then each task's sections
+// (exp/tasks/tasks.def: the AO env's, the MuJoCo task's, ...).
 const ConfigRegistry<TrainConfig>& file_registry() {
   static const ConfigRegistry<TrainConfig> registry = [] {
     ConfigRegistry<TrainConfig> r(train_keys());
-    r.add_nested(ao_config_registry(), [](TrainConfig& c) -> AoConfig& { return c.ao; });
-    r.add_nested(mujoco_config_registry(), [](TrainConfig& c) -> MujocoConfig& { return c.mujoco; });
-    r.add_nested(quadcopter_config_registry(), [](TrainConfig& c) -> QuadcopterConfig& { return c.quadcopter; });
+    for (const TaskConfig* task : task_configs()) task->add_keys(r);
     return r;
   }();
   return registry;
@@ -202,13 +201,6 @@ ResolvedPreset resolve_file(const std::string& name_or_file, const std::string& 
   throw ConfigError(name_or_file, "unknown training preset; available presets: " +
                                       preset_list(train_config_presets(config_dir)) + " (the .toml files under " +
                                       config_dir + "/*/, and each experiment.toml's methods)");
-}
-
-// The rule of core/preset_file.hpp, as load_ao_config applies it (a missing path is its error).
-void require_ao_preset(const std::string& preset, const std::string& config_dir) {
-  if (is_config_path(preset) || names_regular_file(preset_file(preset, config_dir))) return;
-  throw ConfigError("env.preset", "unknown AO preset " + toml_quote(preset) + "; available presets: " +
-                                      preset_list(ao_config_presets(config_dir)) + " (the .toml files in " + config_dir + ")");
 }
 
 // Training presets have a [train] section (a line beginning "[train]"); env presets in the same
@@ -266,17 +258,15 @@ TrainConfig load_train_config(const std::string& name_or_file, const std::vector
   // also checks every key of the file.
   TrainConfig scratch;
   if (!file.empty()) file_registry().apply_file(scratch, file);
+  std::vector<std::string> first_keys{"env.preset", "env.kind"};
+  for (const TaskConfig* task : task_configs())
+    for (const std::string& k : task->first_keys()) first_keys.push_back(k);
   for (const std::string& o : all) {
     const std::string key = config_detail::split_assignment(o, " (in override '" + o + "')").first;
-    if (key == "env.preset" || key == "env.kind" || key == "mujoco.task") apply_train_override(scratch, o);
+    if (std::find(first_keys.begin(), first_keys.end(), key) != first_keys.end()) apply_train_override(scratch, o);
   }
   TrainConfig c;
-  if (scratch.env.kind == "ao") {
-    require_ao_preset(scratch.env.preset, config_dir);
-    c.ao = load_ao_config(scratch.env.preset, {}, config_dir);
-  } else if (scratch.env.kind == "mujoco") {
-    c.mujoco = mujoco_defaults(scratch.mujoco.task);
-  }
+  task_config(scratch.env.kind).start(scratch, c, config_dir);
   if (!file.empty()) file_registry().apply_file(c, file);
   for (const std::string& o : all) apply_train_override(c, o);
   const std::string tools = (std::filesystem::path(config_dir) / ".." / "tools").lexically_normal().string();
@@ -291,21 +281,11 @@ void apply_train_override(TrainConfig& c, const std::string& assignment) {
 
 void validate_train_config(const TrainConfig& c) {
   own_registry().check_ranges(c);
-  if (c.env.kind == "ao") {
-    validate_ao_config(c.ao);
-  } else {
-    if (c.env.kind == "mujoco") validate_mujoco_config(c.mujoco);
-    if (c.env.kind == "quadcopter") validate(c.quadcopter);
-    if (c.env.kind == "plant") {
-      if (c.train.envs != 1)
-        throw ConfigError("train.envs", "must be 1 with env.kind = plant (one plant, one env), got " + std::to_string(c.train.envs));
-      if (c.plant.command.empty() && c.plant.port == 0)
-        throw ConfigError("plant.command", "env.kind = plant needs plant.command (a plant to start) or plant.port (one that listens)");
-    }
-    if (c.train.algorithm == "ppo" && c.network.kind == "ao")
-      throw ConfigError("network.kind", "must be mlp with env.kind = " + c.env.kind +
-                                            " (the ao network reads a frame-stacked AO state)");
-  }
+  const TaskConfig& task = task_config(c.env.kind);
+  task.validate(c);
+  if (!task.is_ao() && c.train.algorithm == "ppo" && c.network.kind == "ao")
+    throw ConfigError("network.kind", "must be mlp with env.kind = " + c.env.kind +
+                                          " (the ao network reads a frame-stacked AO state)");
 
   // Cross-key checks: what the collector, the trainer and the networks need.
   const auto n = [](long long v) { return std::to_string(v); };
@@ -336,13 +316,10 @@ void validate_train_config(const TrainConfig& c) {
                                               toml_quote(c.network.kind));
 }
 
-// The env's sections follow TrainConfig's: the AO env's or the MuJoCo task's, whichever env.kind names.
+// The env's sections follow TrainConfig's: those of the task env.kind names.
 std::string train_config_to_toml(const TrainConfig& c) {
   return "# Training configuration, every key (written by sapps::train_config_to_toml).\n" + own_registry().to_toml(c) +
-         "\n" +
-         (c.env.kind == "ao"       ? ao_config_to_toml(c.ao)
-          : c.env.kind == "mujoco" ? mujoco_config_to_toml(c.mujoco)
-                                   : quadcopter_config_to_toml(c.quadcopter));
+         "\n" + task_config(c.env.kind).to_toml(c);
 }
 
 std::string train_config_reference_markdown() {

@@ -2,7 +2,7 @@
 // Reading, checking, writing and documenting TrainConfig. Every key of TrainConfig's own sections
 // ([env] [network] [ppo] [regulariser] [sapps] [caps] [lipsnet] [train] [eval]) is described once, in
 // the registry table of train_config_io.cpp; the AO env's sections ([sim], [atmosphere], ...) go to
-// AoConfig's own registry (envs/ao_config_io.hpp). docs/train-config.md is generated from the table.
+// AoConfig's own registry (envs/ao/ao_config_io.hpp). docs/train-config.md is generated from the table.
 //
 // Errors are sapps::ConfigError (core/error.hpp) naming the key: unknown keys (with the closest known
 // key suggested), wrong types, values out of range, unknown enum values (listing the allowed ones),

@@ -16,10 +16,11 @@
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "core/zip_verify.hpp"
-#include "envs/ao_env.hpp"
-#include "envs/frame_stack.hpp"
+#include "envs/ao/ao_env.hpp"
+#include "envs/ao/frame_stack.hpp"
 #include "exp/config_diff.hpp"
 #include "exp/run_folder.hpp"
+#include "exp/task_config.hpp"
 #include "exp/train_config_io.hpp"
 #include "exp/tensorboard_writer.hpp"
 #include "exp/train_envs.hpp"
@@ -169,10 +170,10 @@ PpoRun make_ppo_run(const TrainConfig& c, uint64_t seed) {
   r.eval_every_epochs = c.eval.every_epochs;
   r.seed = seed;
   r.learner_threads = c.train.learner_threads;
-  r.stack = c.env.kind == "ao" ? c.env.stack : 0;
-  r.frame_obs_dim = c.env.kind == "ao" ? c.ao.detector.pixels * c.ao.detector.pixels : 0;
+  r.stack = task_config(c.env.kind).stack(c);
+  r.frame_obs_dim = task_config(c.env.kind).frame_obs_dim(c);
   r.config_toml = train_config_to_toml(c);
-  r.reset_after_eval = c.env.kind == "plant";
+  r.reset_after_eval = !task_config(c.env.kind).replayable();
   return r;
 }
 
@@ -182,8 +183,8 @@ OffPolicyRun make_offpolicy_run(const TrainConfig& c, uint64_t seed) {
   r.regulariser = c.regulariser;
   r.sapps = c.sapps;
   r.caps = c.caps;
-  r.stack = c.env.kind == "ao" ? c.env.stack : 0;
-  r.frame_obs_dim = c.env.kind == "ao" ? c.ao.detector.pixels * c.ao.detector.pixels : 0;
+  r.stack = task_config(c.env.kind).stack(c);
+  r.frame_obs_dim = task_config(c.env.kind).frame_obs_dim(c);
   r.total_steps = c.train.total_steps;
   r.steps_per_epoch = c.train.steps_per_epoch;
   r.checkpoint_every_epochs = c.train.checkpoint_every_epochs;
@@ -225,7 +226,7 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
   const int n = episodes > 0 ? episodes : c.eval.episodes;
   std::unique_ptr<TrainEnvs> own;
   if (!made) own = std::make_unique<TrainEnvs>(c), made = own.get();
-  if (made->is_plant()) return evaluate_in_turn(c, seed, policy, n, *made);
+  if (made->is_single_env()) return evaluate_in_turn(c, seed, policy, n, *made);
   const uint64_t ts = test_seed(c, seed);
   VectorEnv envs(made->make_many(n, ts), c.train.threads);
   const int A = envs.action_space().size();
@@ -259,7 +260,7 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
 }
 
 EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& name, int episodes) {
-  if (c.env.kind != "ao") throw InputError("the " + name + " controller drives the AO env only (env.kind = " + c.env.kind + ")");
+  if (!task_config(c.env.kind).is_ao()) throw InputError("the " + name + " controller drives the AO env only (env.kind = " + c.env.kind + ")");
   const int n = episodes > 0 ? episodes : c.eval.episodes;
   auto system = std::make_shared<const AoSystem>(c.ao);
   const uint64_t ts = test_seed(c, seed);
@@ -373,7 +374,7 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   if (seed > kMaxSeed - test_span)
     throw ConfigError("--seed", "must be at most " + std::to_string(kMaxSeed - test_span) +
                                     " (the test episodes use seeds up to --seed + eval.seed_offset + eval.episodes)");
-  if (resume && c.env.kind == "plant")
+  if (resume && !task_config(c.env.kind).replayable())
     throw InputError("--resume: a run on a plant cannot be resumed (its episodes cannot be replayed); start a new run, "
                      "e.g. from the checkpoint with --init-from");
   if (resume && c.train.algorithm != "ppo")
@@ -511,7 +512,7 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   }
   const EvalResult r = evaluate_policy(c, seed, *policy, episodes, &made);
   nlohmann::json j = eval_json(r);
-  if (c.env.kind == "ao") j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
+  if (task_config(c.env.kind).is_ao()) j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
   j["seed"] = seed;
   return j;
 }

@@ -1,11 +1,11 @@
 // libFuzzer target: any TOML file and --set overrides given to the AO env's config loader
-// (envs/ao_config_io.cpp, core/config_registry.cpp, toml++ compiled in) either load, or are refused
+// (envs/ao/ao_config_io.cpp, core/config_registry.cpp, toml++ compiled in) either load, or are refused
 // with ConfigError; nothing crashes. A config that loads is written out and read back to the same
 // values (the promise of ao_config_to_toml, which run folders' config.toml rely on).
 #include <cstdlib>
 
 #include "core/error.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
 #include "fuzz/config_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

@@ -1,5 +1,5 @@
 // libFuzzer target: the plant protocol's reply parsing (PlantEnv's request(), parse_box,
-// parse_vector, parse_info in envs/plant_env.cpp), fed through a real PlantLink. The input is the
+// parse_vector, parse_info in envs/plant/plant_env.cpp), fed through a real PlantLink. The input is the
 // plant's side of a session, one reply per line: hello, reset, then steps until the episode or the
 // session ends. Whatever the plant says, PlantEnv either works or throws PlantError; nothing crashes
 // or hangs, and another exception type is a finding too.
@@ -18,7 +18,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "envs/plant_env.hpp"
+#include "envs/plant/plant_env.hpp"
 
 namespace {
 

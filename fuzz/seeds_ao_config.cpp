@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
 #include "fuzz/config_input.hpp"
 
 using namespace sapps;

@@ -3,7 +3,7 @@
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(_sapps sapps_module.cpp policy_binding.cpp)
-target_link_libraries(_sapps PRIVATE sapps_envs sapps_deploy)
+target_link_libraries(_sapps PRIVATE sapps_exp_config sapps_deploy)  # the task registry, no LibTorch
 set(package_dir ${CMAKE_BINARY_DIR}/python/sapps)
 set_target_properties(_sapps PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 file(GLOB package_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sapps/*.py)

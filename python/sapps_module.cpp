@@ -1,6 +1,7 @@
-// The `sapps._sapps` extension: sapps's envs for Python (pybind11). The Gymnasium layer, the env
-// ids and the space objects are Python (python/sapps/__init__.py); this file only moves numbers.
+// The `sapps._sapps` extension: sapps's envs for Python (pybind11). The Gymnasium layer and the space
+// objects are Python (python/sapps/__init__.py); this file moves numbers and lists the env ids.
 //
+//  gym_ids() -> [(id, preset, seconds_per_step)]   every task's Gymnasium ids (exp/task_registry.hpp)
 //  Env(preset, overrides, config_dir, stack)   one env:  reset(seed) -> (obs, info), step(a) -> 5-tuple
 //  VectorEnv(preset, overrides, config_dir, n, threads, stack)
 //      step(actions) -> (obs, rewards, terminated, truncated, infos): obs, rewards and the flags are
@@ -17,7 +18,8 @@
 #include <memory>
 
 #include "core/error.hpp"
-#include "envs/env_presets.hpp"
+#include "exp/env_presets.hpp"
+#include "exp/task_registry.hpp"
 #include "envs/vector_env.hpp"
 #include "python/arrays.hpp"
 #include "python/policy_binding.hpp"
@@ -215,5 +217,10 @@ PYBIND11_MODULE(_sapps, m) {
       .def_property_readonly("observation_space", &PyVectorEnv::observation_space)
       .def_property_readonly("action_space", &PyVectorEnv::action_space)
       .def_property_readonly("kind", &PyVectorEnv::kind);
+  m.def("gym_ids", [] {
+    std::vector<std::tuple<std::string, std::string, double>> ids;
+    for (const GymId& g : gym_ids()) ids.emplace_back(g.id, g.preset, g.seconds_per_step);
+    return ids;
+  });
   sapps::python::bind_policy(m);
 }

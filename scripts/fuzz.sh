@@ -11,15 +11,16 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 
-config="core/config_registry.cpp envs/ao_config_io.cpp envs/mujoco_config.cpp envs/mujoco_config_io.cpp"
-config+=" envs/quadcopter_config_io.cpp exp/train_config_io.cpp"
+config="core/config_registry.cpp envs/ao/ao_config_io.cpp envs/mujoco/mujoco_config.cpp envs/mujoco/mujoco_config_io.cpp"
+config+=" envs/quadcopter/quadcopter_config_io.cpp envs/toy/toy_config_io.cpp exp/train_config_io.cpp"
+config+=" exp/task_config_list.cpp $(cd "$root" && echo exp/tasks/*_config.cpp)"
 # NAME | the sources it tests | largest input in bytes
 targets=(
   "policy_file  | deploy/policy_model.cpp deploy/policy.cpp core/crc32c.cpp core/atomic_file.cpp | 65536"
   "npy          | core/npy.cpp core/atomic_file.cpp                                             | 65536"
   "ao_config    | $config                                                                       | 65536"
   "train_config | $config                                                                       | 65536"
-  "plant_reply  | envs/plant_env.cpp envs/plant_link.cpp envs/env.cpp                            | 16384"
+  "plant_reply  | envs/plant/plant_env.cpp envs/plant/plant_link.cpp envs/env.cpp                            | 16384"
   "checkpoint   | core/zip_verify.cpp core/atomic_file.cpp                                      | 65536"
 )
 field() { echo "$1" | cut -d'|' -f"$2" | xargs; }

@@ -5,7 +5,7 @@ sapps sends one JSON object per line (hello, reset, step, stop, close); this bri
 one JSON object per line. Standard library only.
 
 Back ends:
-  --backend sim        the hover simulation of envs/quadcopter_env.cpp, same RNG (core/rng.hpp), same
+  --backend sim        the hover simulation of envs/quadcopter/quadcopter_env.cpp, same RNG (core/rng.hpp), same
                        arithmetic: a seeded sim gives the C++ QuadcopterEnv's trajectory.
   --backend crazyflie  a Crazyflie 2.1 through cflib (imported only here), as the thesis flew it
                        (R§7.3). Not tested in CI: needs the radio and the drone.
@@ -81,7 +81,7 @@ class Rng:
 
 
 class SimHover:
-    """envs/quadcopter_env.cpp, line for line (env index 0: streams (seed, 0) and (seed, 1))."""
+    """envs/quadcopter/quadcopter_env.cpp, line for line (env index 0: streams (seed, 0) and (seed, 1))."""
 
     name = "sim-hover"
 

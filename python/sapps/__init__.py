@@ -11,18 +11,25 @@ Gymnasium API.
     policy = sapps.Policy("v50_sapps.sapps")   # a deployed actor (sapps export), no LibTorch
     policy.reset(); action = policy.act(obs)    # raw observations in; an AO policy stacks frames itself
 
-Ids (also as "sapps/<id>"): WslAo-v0, QuadcopterHover-v0, QuadcopterHoverRealistic-v0, and the MuJoCo
-tasks HalfCheetah-v4, Walker2d-v4, Hopper-v4, Ant-v4, Swimmer-v4, Reacher-v4. Keyword arguments:
+    result = sapps.train("toy/reach/ppo", out="runs/toy", seed=0, **{"train.total_steps": 20000})
+
+Ids (also as "sapps/<id>"; sapps.ids() lists them, from the task registry): WslAo-v0,
+QuadcopterHover-v0, QuadcopterHoverRealistic-v0, the MuJoCo tasks HalfCheetah-v4, Walker2d-v4, Hopper-v4,
+Ant-v4, Swimmer-v4, Reacher-v4, and the toy reach task ToyReach-v0. Keyword arguments:
 config (another preset or a .toml file), stack (AO frame stack), and any configuration key
 "section.name" (docs/config.md, docs/mujoco-config.md, docs/quadcopter-config.md) as a keyword.
 When gymnasium is importable the envs are gymnasium.Env subclasses whose spec is Gymnasium's EnvSpec
 (the one gymnasium.make would give), the ids are registered with gymnasium.make, and the spaces are
 gymnasium.spaces.Box; otherwise sapps.spaces.Box and sapps.EnvSpec.
 """
+import json
+import os
+import subprocess
+
 import numpy as np
 
 from . import _sapps
-from ._paths import CONFIG_DIR
+from ._paths import CONFIG_DIR, SAPPS_BINARY
 
 try:
     import gymnasium as _gym
@@ -42,22 +49,12 @@ else:
 
     _GYMNASIUM_1, _SAME_STEP, _vector_entry_point = False, "same-step", {}
 
-__all__ = ["make", "make_vec", "ids", "Env", "VectorEnv", "Box", "Policy"]
+__all__ = ["make", "make_vec", "ids", "train", "Env", "VectorEnv", "Box", "Policy"]
 
 Policy = _sapps.Policy
 
-# id -> (preset, seconds per step for render_fps)
-_IDS = {
-    "WslAo-v0": ("thesis", 1e-4),
-    "QuadcopterHover-v0": ("quadcopter/hover", 0.1),
-    "QuadcopterHoverRealistic-v0": ("quadcopter/hover_realistic", 0.1),
-    "HalfCheetah-v4": ("mujoco/halfcheetah", 0.05),
-    "Walker2d-v4": ("mujoco/walker2d", 0.008),
-    "Hopper-v4": ("mujoco/hopper", 0.008),
-    "Ant-v4": ("mujoco/ant", 0.05),
-    "Swimmer-v4": ("mujoco/swimmer", 0.04),
-    "Reacher-v4": ("mujoco/reacher", 0.02),
-}
+# id -> (preset, seconds per step for render_fps): every task's ids, from sapps's task registry.
+_IDS = {id: (preset, dt) for id, preset, dt in _sapps.gym_ids()}
 
 
 def ids():
@@ -213,6 +210,24 @@ def make(env_id, **kwargs):
 def make_vec(env_id, num_envs=1, threads=1, **kwargs):
     """N envs of one id on `threads` C++ threads -> VectorEnv."""
     return VectorEnv(env_id, num_envs=num_envs, threads=threads, **kwargs)
+
+
+def train(config, out, seed=0, resume=False, **kwargs):
+    """Trains a training preset or .toml file with the sapps binary (`sapps train`) into the run folder
+    `out`; keyword arguments "section.name" are its --set overrides. Returns the run's result.json as a
+    dict. A refused configuration or a failed run raises RuntimeError with sapps's JSON error line."""
+    cmd = [os.environ.get("SAPPS_BINARY", SAPPS_BINARY), "train", "--config", str(config), "--seed", str(int(seed)),
+           "--out", os.fspath(out)]
+    if resume:
+        cmd.append("--resume")
+    for assignment in _overrides(kwargs):
+        cmd += ["--set", assignment]
+    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if done.returncode != 0:
+        lines = (done.stdout + done.stderr).strip().splitlines()
+        raise RuntimeError(f"sapps train exited with {done.returncode}: {lines[-1] if lines else ''}")
+    with open(os.path.join(out, "result.json")) as f:
+        return json.load(f)
 
 
 if _gym is not None:

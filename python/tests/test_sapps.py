@@ -63,6 +63,8 @@ class GymnasiumContract(unittest.TestCase):
         self.check_env("QuadcopterHoverRealistic-v0")
         for task in ("HalfCheetah-v4", "Walker2d-v4", "Hopper-v4", "Ant-v4", "Swimmer-v4", "Reacher-v4"):
             self.check_env(task)
+        self.check_env("ToyReach-v0")
+        self.check_env("ToyReach-v0", **{"toy.dims": 3})
 
     def test_spaces(self):
         env = sapps.make("HalfCheetah-v4")
@@ -138,6 +140,36 @@ class SameAsCpp(unittest.TestCase):
 
     def test_mujoco(self):
         self.compare("Hopper-v4", "mujoco/hopper", steps=120)
+
+    def test_toy(self):
+        self.compare("ToyReach-v0", "toy/reach", steps=120)
+
+
+class ToyTask(unittest.TestCase):
+    """The toy task joined sapps through its task registry alone (exp/tasks/tasks.def): its id comes
+    from the registry, and it trains from Python."""
+
+    def test_its_id_comes_from_the_registry(self):
+        self.assertIn("ToyReach-v0", sapps.ids())
+        env = sapps.make("ToyReach-v0", **{"toy.dims": 4})
+        self.assertEqual(env.observation_space.shape, (8,))
+        self.assertEqual(env.action_space.shape, (4,))
+        self.assertEqual(env.kind, "toy")
+
+    def test_it_trains_from_python(self):
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "toy")
+            result = sapps.train("toy/reach/ppo", out=out, seed=1, **{"train.total_steps": 24000})
+            self.assertEqual(result["steps"], 24000)
+            with open(os.path.join(out, "metrics.jsonl")) as f:
+                first = json.loads(f.readline())
+            self.assertLess(first["test_return"], -40)
+            self.assertGreater(result["test_return"], first["test_return"] + 15)
+            with self.assertRaisesRegex(RuntimeError, "toy.dims"):
+                sapps.train("toy/reach/ppo", out=os.path.join(tmp, "bad"), **{"toy.dims": 0})
+            self.assertFalse(os.path.exists(os.path.join(tmp, "bad")))
 
 
 class Vector(unittest.TestCase):

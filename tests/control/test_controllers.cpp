@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "control/baseline.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
 
 namespace sapps {
 namespace {

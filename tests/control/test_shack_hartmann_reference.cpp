@@ -12,8 +12,8 @@
 
 #include "control/shack_hartmann_controller.hpp"
 #include "core/npy.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/ao/ao_env.hpp"
 #include "optics/shack_hartmann.hpp"
 
 namespace sapps {

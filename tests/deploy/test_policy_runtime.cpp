@@ -1,5 +1,5 @@
 // The policy file format and the runtime, without LibTorch: round trips, every kind of bad file,
-// the forward pass against a plain double-precision one, the frame stack against envs/frame_stack,
+// the forward pass against a plain double-precision one, the frame stack against envs/ao/frame_stack,
 // and no allocation after construction.
 #include <gtest/gtest.h>
 
@@ -14,8 +14,8 @@
 #include "core/crc32c.hpp"
 #include "core/rng.hpp"
 #include "deploy/policy.hpp"
-#include "envs/frame_stack.hpp"
-#include "envs/quadcopter_env.hpp"
+#include "envs/ao/frame_stack.hpp"
+#include "envs/quadcopter/quadcopter_env.hpp"
 
 // Every operator new of this test binary is counted (the runtime must not allocate in act()).
 static std::atomic<long> g_allocations{0};

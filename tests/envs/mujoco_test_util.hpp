@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "envs/mujoco_env.hpp"
+#include "envs/mujoco/mujoco_env.hpp"
 
 namespace sapps::mujoco_test {
 

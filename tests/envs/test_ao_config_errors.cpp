@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "envs/ao_config.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config.hpp"
+#include "envs/ao/ao_config_io.hpp"
 
 namespace sapps {
 namespace {

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "envs/ao_config.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config.hpp"
+#include "envs/ao/ao_config_io.hpp"
 
 #include "tests/support/generated_doc.hpp"
 

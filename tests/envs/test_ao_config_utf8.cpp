@@ -7,7 +7,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
 #include "exp/train_config_io.hpp"
 
 namespace sapps {

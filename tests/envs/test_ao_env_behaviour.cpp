@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/ao_env.hpp"
-#include "envs/frame_stack.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/ao/ao_env.hpp"
+#include "envs/ao/frame_stack.hpp"
 #include "envs/vector_env.hpp"
 
 namespace sapps {

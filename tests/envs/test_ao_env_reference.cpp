@@ -7,8 +7,8 @@
 
 #include "core/float16.hpp"
 #include "core/npy.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/ao/ao_env.hpp"
 
 namespace sapps {
 namespace {

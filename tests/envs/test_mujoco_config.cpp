@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "envs/mujoco_config_io.hpp"
+#include "envs/mujoco/mujoco_config_io.hpp"
 #include "tests/envs/mujoco_test_util.hpp"
 
 #include "tests/support/generated_doc.hpp"

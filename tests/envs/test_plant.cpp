@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "envs/plant_env.hpp"
-#include "envs/quadcopter_env.hpp"
+#include "envs/plant/plant_env.hpp"
+#include "envs/quadcopter/quadcopter_env.hpp"
 
 using namespace sapps;
 

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
-#include "envs/quadcopter_config_io.hpp"
+#include "envs/quadcopter/quadcopter_config_io.hpp"
 
 #include "tests/support/generated_doc.hpp"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "envs/quadcopter_env.hpp"
+#include "envs/quadcopter/quadcopter_env.hpp"
 
 using namespace sapps;
 

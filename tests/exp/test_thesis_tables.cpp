@@ -207,6 +207,7 @@ const std::map<std::string, std::string> kNotInATable = {
     {"mujoco/hopper", "an env-only file: the thesis trains no Hopper"},
     {"mujoco/ant", "env-only"}, {"mujoco/halfcheetah", "env-only"}, {"mujoco/reacher", "env-only"},
     {"mujoco/swimmer", "env-only"}, {"mujoco/walker2d", "env-only"},
+    {"toy/reach/ppo", "the toy task that shows how a task is added (envs/toy/), not the thesis's"}, {"toy/reach", "env-only"},
     {"offpolicy/halfcheetah/ddpg", "the older SAC/DDPG/TD3 code (R§8), no thesis table"},
     {"offpolicy/halfcheetah/sac", "R§8"}, {"offpolicy/halfcheetah/sac_sapps", "R§8"},
     {"offpolicy/halfcheetah/td3", "R§8"}, {"offpolicy/halfcheetah/td3_sapps", "R§8"},

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "core/error.hpp"
-#include "envs/ao_config_io.hpp"
+#include "envs/ao/ao_config_io.hpp"
 #include "exp/train_config.hpp"
-#include "envs/mujoco_config_io.hpp"
+#include "envs/mujoco/mujoco_config_io.hpp"
 #include "exp/train_config_io.hpp"
 
 #include "tests/support/generated_doc.hpp"
@@ -42,6 +42,7 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
     expected.push_back(std::string("offpolicy/halfcheetah/") + name);
   for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("quadcopter/") + name);
   for (const char* r : {"r1", "r2", "r3", "r4", "r5", "r6"}) expected.push_back(std::string("ao/rewards/") + r);  // Appendix E.2.3
+  expected.push_back("toy/reach/ppo");  // the toy task (envs/toy/)
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.

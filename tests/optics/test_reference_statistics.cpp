@@ -9,8 +9,8 @@
 
 #include "control/baseline.hpp"
 #include "control/shack_hartmann_controller.hpp"
-#include "envs/ao_config_io.hpp"
-#include "envs/ao_env.hpp"
+#include "envs/ao/ao_config_io.hpp"
+#include "envs/ao/ao_env.hpp"
 
 namespace sapps {
 namespace {

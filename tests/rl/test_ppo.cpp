@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "envs/frame_stack.hpp"
+#include "envs/ao/frame_stack.hpp"
 #include "rl/ppo.hpp"
 #include "tests/rl/target_env.hpp"
 

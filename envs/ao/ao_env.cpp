@@ -1,0 +1,263 @@
+#include "envs/ao/ao_env.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/float16.hpp"
+#include "optics/infinite_screen.hpp"
+#include "optics/ssim.hpp"
+#include "optics/static_screen.hpp"
+#include "optics/von_karman.hpp"
+#include "optics/zonal_dm.hpp"
+
+namespace sapps {
+
+// Env i's screens come from stream 2i; with atmosphere.screens = shared every env takes stream 0
+// (env 0's), so all envs of a seed see one turbulence profile. Noise streams stay per env (2i + 1).
+uint64_t AoEnv::screen_stream() const {
+  return system_->config().atmosphere.screens == "shared" ? 0 : 2 * uint64_t(index_);
+}
+
+AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
+    : system_(std::move(system)), index_(index), screen_rng_(seed, screen_stream()), noise_rng_(seed, 2 * uint64_t(index) + 1) {
+  const auto& c = system_->config();
+  const int p = c.detector.pixels;
+  obs_space_ = Box::uniform({p * p}, 0.0, system_->observation_max(), c.observation.dtype);
+  refuse_out_of_range_ = c.action.out_of_range == "error";
+  if (c.detector.type == "pixel") noise_ = {c.detector.photons, c.detector.shot_noise, c.detector.read_noise};
+  // Parsed once: quantise runs on every element of every observation.
+  obs_dtype_ = c.observation.dtype == "float16"   ? ObsDtype::float16
+               : c.observation.dtype == "float32" ? ObsDtype::float32
+                                                  : ObsDtype::float64;
+  action_space_ = Box::uniform({system_->action_dim()}, -c.action.bound, c.action.bound, "float64");
+  actuators_.assign(system_->num_actuators(), 0.0);
+}
+
+std::vector<double> AoEnv::clip_action(const std::vector<double>& action) const {
+  check_action(action, size_t(action_space_.size()));
+  const double b = system_->config().action.bound;
+  std::vector<double> a = action;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::fabs(a[i]) <= b) continue;
+    if (refuse_out_of_range_) {
+      std::ostringstream msg;
+      msg << "action[" << i << "] = " << a[i] << " is outside [-" << b << ", " << b << "]";
+      throw InputError(msg.str());
+    }
+    a[i] = std::clamp(a[i], -b, b);
+  }
+  return a;
+}
+
+void AoEnv::quantise(const std::vector<double>& obs, std::vector<double>& out) const {
+  out.resize(obs.size());
+  switch (obs_dtype_) {
+    case ObsDtype::float16:
+      for (size_t i = 0; i < obs.size(); ++i) out[i] = round_to_float16(obs[i]);
+      break;
+    case ObsDtype::float32:
+      for (size_t i = 0; i < obs.size(); ++i) out[i] = double(float(obs[i]));
+      break;
+    case ObsDtype::float64:
+      std::copy(obs.begin(), obs.end(), out.begin());
+      break;
+  }
+}
+
+void AoEnv::finish_transition(Transition& out, bool count_step) {
+  const auto& c = system_->config();
+  std::vector<double> obs = last_.obs;
+  noise_.apply(obs, noise_rng_);  // a pixel detector's shot and read noise, if any
+  quantise(obs, out.obs);
+  const auto& r = c.reward;
+  double reward = r.coupling_weight * last_.coupling / system_->coupling_normaliser() - r.tilt_weight * last_.tilt_error;
+  if (r.ssim_weight != 0) {
+    const int p = c.detector.pixels;
+    const double s = ssim_2d(last_.obs.data(), system_->unaberrated_obs().data(), p, p, system_->observation_max());
+    out.info.set("ssim", s);
+    reward += r.ssim_weight * s;
+  }
+  if (last_.strehl >= 0) {
+    out.info.set("strehl", last_.strehl);
+    reward += r.strehl_weight * last_.strehl;
+  }
+  if (r.threshold_enabled && reward < r.threshold) reward = -1.0;
+  out.reward = reward;
+  out.terminated = false;
+  if (count_step) ++episode_step_;
+  out.truncated = count_step && episode_step_ >= c.episode.steps;
+  out.info.set("coupling", last_.coupling);
+  out.info.set("tilt_error", last_.tilt_error);
+  out.info.set("dm_surface_std", system_->surface_std(actuators_.data()));
+  out.info.set("time", time_);
+}
+
+namespace {
+
+template <typename Real>
+class AoEnvImpl final : public AoEnv {
+ public:
+  AoEnvImpl(std::shared_ptr<const AoSystem> system, int index, uint64_t seed) : AoEnv(std::move(system), index, seed) {
+    const auto& a = system_->config().atmosphere;
+    if (a.enabled) {
+      r0_ = r0_at(a.r0, a.r0_wavelength, system_->config().sim.wavelength);
+      dynamic_ = a.mode == "dynamic";
+      // The screen (about 1 MB of state) is allocated and drawn when first needed (reset or step):
+      // building many envs stays cheap, and a seeded reset does not draw twice.
+    }
+    if (system_->zonal_dm()) zonal_ = std::make_unique<ZonalDmState>(*system_->zonal_dm());
+  }
+
+  void reset(std::optional<uint64_t> seed, std::vector<double>& obs, Info& info) override {
+    const auto& c = system_->config();
+    if (seed) {
+      screen_rng_ = Rng(*seed, screen_stream());
+      noise_rng_ = Rng(*seed, 2 * uint64_t(index_) + 1);
+      time_ = 0;
+      if (c.atmosphere.enabled) draw_screen();
+    } else if (c.atmosphere.enabled && (c.atmosphere.mode == "semi_dynamic" || !has_screen_)) {
+      draw_screen();  // a new screen each episode (the reference repeats one: A§12 item 10)
+    }
+    // A seeded reset starts the env afresh (Gymnasium's contract: the same seed, the same episode),
+    // so it flattens the mirror too; an unseeded one keeps the last shape unless the config says not.
+    if (seed || c.episode.flat_mirror_at_reset) {
+      std::fill(actuators_.begin(), actuators_.end(), 0.0);
+      if (zonal_) zonal_->reset();
+    }
+    episode_step_ = 0;
+    Transition t;
+    measure_now(&actuators_, t, false);
+    obs = t.obs;
+    info = t.info;
+  }
+
+  void step(const std::vector<double>& action, Transition& out) override {
+    const std::vector<double> a = clip_action(action);
+    std::vector<double> act(actuators_.size());
+    system_->actuators_from_action(a.data(), act.data());
+    step_actuators(act, out);
+  }
+
+  void step_actuators(const std::vector<double>& actuators, Transition& out) override {
+    if (actuators.size() != actuators_.size())
+      throw InputError("mirror command has " + std::to_string(actuators.size()) + " values, expected " +
+                       std::to_string(actuators_.size()));
+    set_mirror(actuators);
+    advance_time();
+    measure_mirror(false);
+    finish_transition(out, true);
+  }
+
+  void step_flat(Transition& out) override {
+    std::fill(actuators_.begin(), actuators_.end(), 0.0);
+    advance_time();
+    measure_mirror(true);
+    finish_transition(out, true);
+  }
+
+  void advance_time() override {
+    ensure_screen();
+    const auto& a = system_->config().atmosphere;
+    time_ += a.time_step;
+    if (screen_ && dynamic_) screen_->advance(a.velocity * a.time_step, screen_rng_);
+  }
+
+  void measure_now(const std::vector<double>* actuators, Transition& out, bool count_step) override {
+    ensure_screen();
+    if (actuators && actuators != &actuators_) set_mirror(*actuators);
+    if (!actuators) std::fill(actuators_.begin(), actuators_.end(), 0.0);
+    measure_mirror(actuators == nullptr);
+    finish_transition(out, count_step);
+  }
+
+  void screen_phase(std::vector<double>& out) const override {
+    ensure_screen();
+    const int n = system_->pupil().size();
+    out.assign(n, 0.0);
+    const Real* p = phase();
+    if (p) std::copy(p, p + n, out.begin());
+  }
+
+  void set_screen(const std::vector<double>& phase) override { load_screen(phase); }
+
+  void load_screen(const std::vector<double>& phase) const {
+    if (int(phase.size()) != system_->pupil().size())
+      throw InputError("screen has " + std::to_string(phase.size()) + " values, expected " +
+                       std::to_string(system_->pupil().size()));
+    if (dynamic_) infinite().set_screen(phase.data());
+    else static_.assign(phase.begin(), phase.end());
+    has_screen_ = true;
+  }
+
+  void new_screen() override { draw_screen(); }
+
+ private:
+  void ensure_screen() const {
+    if (!has_screen_ && system_->config().atmosphere.enabled) draw_screen();
+  }
+
+  const Real* phase() const {
+    if (!has_screen_) return nullptr;
+    return dynamic_ ? screen_->phase() : static_.data();
+  }
+
+  // The frozen-flow screen of dynamic mode, created on first use.
+  InfiniteScreen<Real>& infinite() const {
+    if (!screen_) {
+      const std::string& si = system_->config().atmosphere.shift_interpolation;
+      const ShiftInterpolation interp = si == "spline5" ? ShiftInterpolation::spline5
+                                        : si == "cubic" ? ShiftInterpolation::cubic
+                                                        : ShiftInterpolation::linear;
+      screen_ = std::make_unique<InfiniteScreen<Real>>(system_->infinite_screens(), system_->static_screens(), r0_, interp);
+    }
+    return *screen_;
+  }
+
+  void draw_screen() const {
+    const auto* file = system_->screen_file_phase();
+    if (file) {
+      load_screen(*file);
+      return;
+    }
+    if (dynamic_) {
+      infinite().reset(screen_rng_);
+    } else {
+      static_.resize(system_->pupil().size());
+      system_->static_screens().generate(screen_rng_, r0_, static_.data());
+    }
+    has_screen_ = true;
+  }
+
+  void set_mirror(const std::vector<double>& actuators) {
+    if (zonal_) {
+      const auto& a = system_->config().atmosphere;
+      zonal_->command(actuators.data(), a.time_step);
+      actuators_.assign(zonal_->positions().data(), zonal_->positions().data() + zonal_->positions().size());
+    } else {
+      actuators_ = actuators;
+    }
+  }
+
+  void measure_mirror(bool flat) {
+    system_->measure<Real>(phase(), flat ? nullptr : actuators_.data(), last_);
+  }
+
+  double r0_ = 0;
+  bool dynamic_ = false;
+  // The screen is state drawn lazily from screen_rng_ (see the constructor).
+  mutable bool has_screen_ = false;
+  mutable std::unique_ptr<InfiniteScreen<Real>> screen_;
+  mutable std::vector<Real> static_;
+  std::unique_ptr<ZonalDmState> zonal_;
+};
+
+}  // namespace
+
+std::unique_ptr<AoEnv> AoEnv::create(std::shared_ptr<const AoSystem> system, int index, uint64_t seed) {
+  if (system->float32()) return std::make_unique<AoEnvImpl<float>>(std::move(system), index, seed);
+  return std::make_unique<AoEnvImpl<double>>(std::move(system), index, seed);
+}
+
+}  // namespace sapps
