@@ -19,9 +19,6 @@ ZonalDmModel::ZonalDmModel(const Grid& grid, double diameter, const ZonalDmParam
                       "must be in (0, 1), got " + std::to_string(params.coupling));
   if (!(params.stroke > 0))
     throw ConfigError("zonal_dm.stroke", "must be > 0, got " + std::to_string(params.stroke));
-  if (!(params.lag_time_constant >= 0))
-    throw ConfigError("zonal_dm.lag_time_constant",
-                      "must be >= 0, got " + std::to_string(params.lag_time_constant));
 
   const int na = params.actuators_across;
   pitch_ = diameter / (na - 1);
@@ -85,39 +82,6 @@ void ZonalDmModel::surface(const double* positions, double* surface_full_grid) c
   surface_on_support(positions, s.data());
   for (int i = 0; i < total; ++i) surface_full_grid[i] = 0.0;
   for (int p = 0; p < int(support_.size()); ++p) surface_full_grid[support_[p]] = s[p];
-}
-
-ZonalDmState::ZonalDmState(const ZonalDmModel& model)
-    : positions_(Eigen::VectorXd::Zero(model.num_actuators())),
-      stroke_(model.params().stroke),
-      tau_(model.params().lag_time_constant) {}
-
-void ZonalDmState::reset() {
-  positions_.setZero();
-  clamped_ = false;
-}
-
-bool ZonalDmState::command(const double* commands, double dt) {
-  if (!(dt >= 0) || (tau_ > 0 && !(dt > 0)))
-    throw InputError("ZonalDmState::command: dt must be > 0 with a lag (>= 0 without), got " +
-                     std::to_string(dt));
-  const int nact = int(positions_.size());
-  // Validate everything before changing the state.
-  for (int a = 0; a < nact; ++a)
-    if (!std::isfinite(commands[a]))
-      throw InputError("ZonalDmState::command: actuator " + std::to_string(a) +
-                       " command is not finite (" + std::to_string(commands[a]) + ")");
-  // Fraction of the remaining distance covered in dt; 1 when there is no lag.
-  const double alpha = tau_ > 0 ? -std::expm1(-dt / tau_) : 1.0;
-  bool clamped = false;
-  for (int a = 0; a < nact; ++a) {
-    double c = commands[a];
-    if (c > stroke_) { c = stroke_; clamped = true; }
-    if (c < -stroke_) { c = -stroke_; clamped = true; }
-    positions_[a] = (alpha == 1.0) ? c : positions_[a] + alpha * (c - positions_[a]);
-  }
-  clamped_ = clamped;
-  return clamped;
 }
 
 }  // namespace sapps

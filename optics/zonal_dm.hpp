@@ -12,11 +12,9 @@
 // `coupling` at a nearest neighbour (r = pitch). Surface (metres) = Σ_a positions[a] * IF_a.
 // Reflection doubles it to an OPD; that is the caller's business, as for the modal DM.
 //
-// Stroke: every command is clamped to [-stroke, +stroke]; the state records whether it was.
-// Lag (optional): first-order, s <- s + (1 - exp(-dt/τ)) (command - s); τ = 0 means none.
-//
-// Model vs state: ZonalDmModel (geometry, influence matrix) is immutable and shared;
-// ZonalDmState (positions) is per env.
+// Stroke and lag (first-order) are the per-env MirrorState's (optics/mirror_state.hpp), configured
+// from params(): ZonalDmModel (geometry, influence matrix) is immutable and shared, the positions
+// are per env.
 #include <Eigen/Dense>
 #include <vector>
 
@@ -28,7 +26,6 @@ struct ZonalDmParams {
   int actuators_across = 12;
   double coupling = 0.15;          // influence at the nearest neighbour, in (0, 1)
   double stroke = 5e-6;            // metres of surface, |command| <= stroke
-  double lag_time_constant = 0;    // seconds; 0 = the mirror follows the command at once
   bool aperture_only = false;      // influence rows only for aperture pixels (r <= D/2)
 };
 
@@ -65,27 +62,6 @@ class ZonalDmModel {
   std::vector<double> act_x_, act_y_;
   std::vector<int> support_;
   Eigen::MatrixXd influence_;
-};
-
-class ZonalDmState {
- public:
-  explicit ZonalDmState(const ZonalDmModel& model);
-
-  // Applies a command (num_actuators values, metres) held for dt seconds. Commands are clamped
-  // to ±stroke; returns true (and sets clamped()) if any was. Non-finite values and dt < 0
-  // (or dt <= 0 with a lag) throw InputError naming the index.
-  bool command(const double* commands, double dt);
-  // Flat mirror, no clamping.
-  void reset();
-
-  const Eigen::VectorXd& positions() const { return positions_; }
-  bool clamped() const { return clamped_; }
-
- private:
-  Eigen::VectorXd positions_;
-  double stroke_;
-  double tau_;
-  bool clamped_ = false;
 };
 
 }  // namespace sapps

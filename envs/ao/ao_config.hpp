@@ -43,7 +43,7 @@ struct AoConfig {
     int actuators_across = 12;          // zonal
     double actuator_coupling = 0.15;    // zonal
     double actuator_stroke = 5e-6;      // zonal, m
-    double lag_time_constant = 0.0;     // zonal, s (0 = none)
+    double lag_time_constant = 0.0;     // s, first-order lag of the mirror, modal or zonal (0 = none)
   } dm;
 
   struct Action {

@@ -59,7 +59,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(dm, actuators_across, closed(2, 128), "", "zonal: actuators across the pupil diameter"),
     KEY(dm, actuator_coupling, open(0, 1), "", "zonal: influence of an actuator at the neighbouring actuator"),
     KEY(dm, actuator_stroke, open_closed(0, 1e-4), "", "zonal: surface per unit actuator command, m"),
-    KEY(dm, lag_time_constant, closed(0, 1), "", "zonal: first-order lag time constant, s; 0 = none"),
+    KEY(dm, lag_time_constant, closed(0, 1), "", "the mirror's first-order lag time constant (modal or zonal), s; 0 = it follows each command at once (the reference)"),
 
     // [action]
     KEY(action, bound, open_closed(0, 1000), "", "the action Box is [−bound, bound]^dim"),

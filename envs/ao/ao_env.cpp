@@ -32,7 +32,8 @@ AoEnv::AoEnv(std::shared_ptr<const AoSystem> system, int index, uint64_t seed)
                : c.observation.dtype == "float32" ? ObsDtype::float32
                                                   : ObsDtype::float64;
   action_space_ = Box::uniform({system_->action_dim()}, -c.action.bound, c.action.bound, "float64");
-  actuators_.assign(system_->num_actuators(), 0.0);
+  const double stroke = system_->zonal_dm() ? system_->zonal_dm()->params().stroke : std::numeric_limits<double>::infinity();
+  mirror_ = MirrorState(system_->num_actuators(), c.dm.lag_time_constant, stroke);
 }
 
 std::vector<double> AoEnv::clip_action(const std::vector<double>& action) const {
@@ -90,7 +91,7 @@ void AoEnv::finish_transition(Transition& out, bool count_step) {
   out.truncated = count_step && episode_step_ >= c.episode.steps;
   out.info.set("coupling", last_.coupling);
   out.info.set("tilt_error", last_.tilt_error);
-  out.info.set("dm_surface_std", system_->surface_std(actuators_.data()));
+  out.info.set("dm_surface_std", system_->surface_std(mirror_.positions().data()));
   out.info.set("time", time_);
 }
 
@@ -107,7 +108,6 @@ class AoEnvImpl final : public AoEnv {
       // The screen (about 1 MB of state) is allocated and drawn when first needed (reset or step):
       // building many envs stays cheap, and a seeded reset does not draw twice.
     }
-    if (system_->zonal_dm()) zonal_ = std::make_unique<ZonalDmState>(*system_->zonal_dm());
   }
 
   void reset(std::optional<uint64_t> seed, std::vector<double>& obs, Info& info) override {
@@ -123,27 +123,26 @@ class AoEnvImpl final : public AoEnv {
     // A seeded reset starts the env afresh (Gymnasium's contract: the same seed, the same episode),
     // so it flattens the mirror too; an unseeded one keeps the last shape unless the config says not.
     if (seed || c.episode.flat_mirror_at_reset) {
-      std::fill(actuators_.begin(), actuators_.end(), 0.0);
-      if (zonal_) zonal_->reset();
+      mirror_.flatten();
     }
     episode_step_ = 0;
     Transition t;
-    measure_now(&actuators_, t, false);
+    measure_now(&mirror_.positions(), t, false);
     obs = t.obs;
     info = t.info;
   }
 
   void step(const std::vector<double>& action, Transition& out) override {
     const std::vector<double> a = clip_action(action);
-    std::vector<double> act(actuators_.size());
+    std::vector<double> act(size_t(mirror_.size()));
     system_->actuators_from_action(a.data(), act.data());
     step_actuators(act, out);
   }
 
   void step_actuators(const std::vector<double>& actuators, Transition& out) override {
-    if (actuators.size() != actuators_.size())
+    if (int(actuators.size()) != mirror_.size())
       throw InputError("mirror command has " + std::to_string(actuators.size()) + " values, expected " +
-                       std::to_string(actuators_.size()));
+                       std::to_string(mirror_.size()));
     set_mirror(actuators);
     advance_time();
     measure_mirror(false);
@@ -151,7 +150,7 @@ class AoEnvImpl final : public AoEnv {
   }
 
   void step_flat(Transition& out) override {
-    std::fill(actuators_.begin(), actuators_.end(), 0.0);
+    mirror_.flatten();
     advance_time();
     measure_mirror(true);
     finish_transition(out, true);
@@ -166,8 +165,8 @@ class AoEnvImpl final : public AoEnv {
 
   void measure_now(const std::vector<double>* actuators, Transition& out, bool count_step) override {
     ensure_screen();
-    if (actuators && actuators != &actuators_) set_mirror(*actuators);
-    if (!actuators) std::fill(actuators_.begin(), actuators_.end(), 0.0);
+    if (actuators && actuators != &mirror_.positions()) set_mirror(*actuators);
+    if (!actuators) mirror_.flatten();
     measure_mirror(actuators == nullptr);
     finish_transition(out, count_step);
   }
@@ -230,18 +229,11 @@ class AoEnvImpl final : public AoEnv {
     has_screen_ = true;
   }
 
-  void set_mirror(const std::vector<double>& actuators) {
-    if (zonal_) {
-      const auto& a = system_->config().atmosphere;
-      zonal_->command(actuators.data(), a.time_step);
-      actuators_.assign(zonal_->positions().data(), zonal_->positions().data() + zonal_->positions().size());
-    } else {
-      actuators_ = actuators;
-    }
-  }
+  // The command is held for one time step (through the mirror's stroke and lag).
+  void set_mirror(const std::vector<double>& actuators) { mirror_.command(actuators.data(), system_->config().atmosphere.time_step); }
 
   void measure_mirror(bool flat) {
-    system_->measure<Real>(phase(), flat ? nullptr : actuators_.data(), last_);
+    system_->measure<Real>(phase(), flat ? nullptr : mirror_.positions().data(), last_);
   }
 
   double r0_ = 0;
@@ -250,7 +242,6 @@ class AoEnvImpl final : public AoEnv {
   mutable bool has_screen_ = false;
   mutable std::unique_ptr<InfiniteScreen<Real>> screen_;
   mutable std::vector<Real> static_;
-  std::unique_ptr<ZonalDmState> zonal_;
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "core/rng.hpp"
 #include "envs/ao/ao_system.hpp"
 #include "envs/env.hpp"
+#include "optics/mirror_state.hpp"
 
 namespace sapps {
 
@@ -39,7 +40,8 @@ class AoEnv : public Env {
   // Draws a new independent screen from the env's stream (as the reference's layer.reset(True)).
   virtual void new_screen() = 0;
 
-  const std::vector<double>& actuators() const { return actuators_; }
+  // The mirror's positions now (mode coefficients or actuator heights, metres).
+  const std::vector<double>& actuators() const { return mirror_.positions(); }
   const AoMeasurement& last_measurement() const { return last_; }
   double time() const { return time_; }
   int index() const { return index_; }
@@ -59,7 +61,7 @@ class AoEnv : public Env {
   DetectorNoise noise_;  // inactive unless detector.type = pixel with shot or read noise
   mutable Rng screen_rng_;  // mutable: the first screen is drawn on first use
   Rng noise_rng_;
-  std::vector<double> actuators_;
+  MirrorState mirror_;  // the mirror's positions: the commands through stroke and lag (dm.lag_time_constant)
   AoMeasurement last_;
   double time_ = 0;
   int episode_step_ = 0;

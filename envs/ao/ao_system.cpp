@@ -69,7 +69,6 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
     zp.actuators_across = dm.actuators_across;
     zp.coupling = dm.actuator_coupling;
     zp.stroke = dm.actuator_stroke;
-    zp.lag_time_constant = dm.lag_time_constant;
     zonal_dm_ = std::make_unique<ZonalDmModel>(pupil_, D, zp);
     action_dim_ = zonal_dm_->num_actuators();
   }

@@ -246,6 +246,32 @@ TEST(AoEnvMirrors, ZonalActuatorLagIsFirstOrder) {
   }
 }
 
+// The same lag on the modal mirror (one mirror interface: optics/mirror_state.hpp), and a seeded
+// reset flattens it at once.
+TEST(AoEnvMirrors, ModalMirrorLagIsFirstOrder) {
+  auto system = make_system({"dm.lag_time_constant=3e-4", "atmosphere.enabled=false"});
+  auto lagless = make_system({"atmosphere.enabled=false"});
+  auto env = AoEnv::create(system, 0, 1), direct = AoEnv::create(lagless, 0, 1);
+  std::vector<double> obs;
+  Info info;
+  env->reset(1, obs, info);
+  direct->reset(1, obs, info);
+  std::vector<double> a(env->action_space().size(), 0.0);
+  a[2] = 0.7;
+  Transition t, u;
+  const double k = 1 - std::exp(-1e-4 / 3e-4);
+  direct->step(a, u);
+  const double target = direct->actuators()[3];  // mode 3 = action 2 behind the fixed piston
+  ASSERT_NE(target, 0.0);
+  for (int s = 1; s <= 4; ++s) {
+    env->step(a, t);
+    EXPECT_NEAR(env->actuators()[3], target * (1 - std::pow(1 - k, s)), 1e-12 * std::fabs(target)) << s;
+  }
+  EXPECT_NE(t.info.get("coupling"), u.info.get("coupling"));  // the lagging mirror is not there yet
+  env->reset(2, obs, info);
+  EXPECT_EQ(env->actuators()[3], 0.0);
+}
+
 }  // namespace
 }  // namespace sapps
 

@@ -75,48 +75,6 @@ TEST(ZonalDm, ApertureOnlySupportMatchesFullGrid) {
     }
 }
 
-TEST(ZonalDm, StrokeClamping) {
-  AlignedSetup s;
-  ZonalDmModel dm(s.grid, s.diameter);
-  ZonalDmState st(dm);
-  std::vector<double> cmd(dm.num_actuators(), 1e-6);
-  EXPECT_FALSE(st.command(cmd.data(), 1e-4));
-  EXPECT_FALSE(st.clamped());
-  EXPECT_EQ(st.positions()[3], 1e-6);
-  cmd[3] = 6e-6;
-  cmd[7] = -9e-6;
-  EXPECT_TRUE(st.command(cmd.data(), 1e-4));
-  EXPECT_TRUE(st.clamped());
-  EXPECT_EQ(st.positions()[3], 5e-6);
-  EXPECT_EQ(st.positions()[7], -5e-6);
-  EXPECT_EQ(st.positions()[0], 1e-6);
-  cmd[3] = 5e-6;  // exactly at the limit is not clamping
-  cmd[7] = 0;
-  EXPECT_FALSE(st.command(cmd.data(), 1e-4));
-  cmd[5] = NAN;
-  EXPECT_THROW(st.command(cmd.data(), 1e-4), InputError);
-  EXPECT_EQ(st.positions()[3], 5e-6);  // a rejected command leaves the state alone
-  st.reset();
-  EXPECT_EQ(st.positions().norm(), 0.0);
-}
-
-TEST(ZonalDm, LagStepResponse) {
-  AlignedSetup s;
-  ZonalDmParams p;
-  p.lag_time_constant = 1e-3;
-  ZonalDmModel dm(s.grid, s.diameter, p);
-  ZonalDmState st(dm);
-  std::vector<double> cmd(dm.num_actuators(), 2e-6);
-  const double dt = 1e-4;
-  // s_k = 1 - (1-α)^k with 1 - α = exp(-dt/τ), i.e. 1 - exp(-t/τ) at t = k dt.
-  for (int k = 1; k <= 30; ++k) {
-    st.command(cmd.data(), dt);
-    const double expected = 2e-6 * (1 - std::exp(-k * dt / p.lag_time_constant));
-    EXPECT_NEAR(st.positions()[10], expected, 1e-18) << "step " << k;
-  }
-  EXPECT_THROW(st.command(cmd.data(), 0.0), InputError);  // a lag needs dt > 0
-}
-
 TEST(ZonalDm, RejectsBadParameters) {
   AlignedSetup s;
   ZonalDmParams p;
@@ -127,9 +85,6 @@ TEST(ZonalDm, RejectsBadParameters) {
   EXPECT_THROW(ZonalDmModel(s.grid, s.diameter, p), ConfigError);
   p = {};
   p.stroke = 0;
-  EXPECT_THROW(ZonalDmModel(s.grid, s.diameter, p), ConfigError);
-  p = {};
-  p.lag_time_constant = -1;
   EXPECT_THROW(ZonalDmModel(s.grid, s.diameter, p), ConfigError);
 }
 
