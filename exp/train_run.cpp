@@ -14,6 +14,7 @@
 
 #include "control/controller.hpp"
 #include "core/atomic_file.hpp"
+#include "core/config_registry.hpp"
 #include "core/error.hpp"
 #include "core/zip_verify.hpp"
 #include "envs/ao/ao_env.hpp"
@@ -481,13 +482,14 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   return out;
 }
 
-TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir) {
+TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir,
+                              const std::vector<std::string>& overrides) {
   const std::string toml = LoadedPolicy::stored_config(checkpoint);
   const std::string tmp = std::filesystem::temp_directory_path() / ("sapps-ckpt-" + std::to_string(::getpid()) + ".toml");
   write_file_atomically(tmp, toml);
   TrainConfig c;
   try {
-    c = load_train_config(tmp, {}, config_dir);
+    c = load_train_config(tmp, overrides, config_dir);
   } catch (...) {
     std::filesystem::remove(tmp);
     throw;
@@ -497,8 +499,15 @@ TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& 
 }
 
 nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
-                                   const std::string& config_dir) {
-  const TrainConfig c = checkpoint_config(checkpoint, config_dir);
+                                   const std::string& config_dir, const std::vector<std::string>& overrides) {
+  // The checkpoint fixes the networks and the env's spaces; the test conditions may change.
+  for (const std::string& o : overrides) {
+    const std::string key = config_detail::split_assignment(o, " (in --set '" + o + "')").first;
+    if (!key.starts_with("eval.") && !key.starts_with("atmosphere."))
+      throw ConfigError(key, "sapps eval changes only eval.* and atmosphere.* keys (the checkpoint fixes the "
+                             "networks and the env's spaces)");
+  }
+  const TrainConfig c = checkpoint_config(checkpoint, config_dir, overrides);
   PpoRun run = make_ppo_run(c, seed);
   // The env's spaces decide the dimensions.
   const TrainEnvs made(c);
@@ -514,6 +523,7 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   nlohmann::json j = eval_json(r);
   if (task_config(c.env.kind).is_ao()) j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
   j["seed"] = seed;
+  j["overrides"] = overrides;
   return j;
 }
 

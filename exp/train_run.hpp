@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,12 +46,16 @@ EvalResult evaluate_policy(const TrainConfig& c, uint64_t seed, PolicyView& poli
 EvalResult evaluate_controller(const TrainConfig& c, uint64_t seed, const std::string& controller, int episodes = 0);
 
 // The configuration stored in a checkpoint, loaded and checked.
-TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir);
+TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& config_dir,
+                              const std::vector<std::string>& overrides = {});
 
 // `sapps eval`: loads the checkpoint and the config stored in it, and evaluates (episodes > 0
-// overrides eval.episodes). The JSON has the test metrics and the flat-mirror figures beside them.
+// overrides eval.episodes). `overrides` ("section.key=value") may change the test conditions, the
+// eval.* and atmosphere.* keys (other test screens: eval.seed_offset, atmosphere.screens; another
+// wind or r0); any other key is a ConfigError naming it. The JSON has the test metrics and the
+// flat-mirror figures beside them, and the overrides.
 nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
-                                   const std::string& config_dir);
+                                   const std::string& config_dir, const std::vector<std::string>& overrides = {});
 
 nlohmann::json eval_json(const EvalResult& r);
 

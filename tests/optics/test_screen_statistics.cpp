@@ -9,8 +9,10 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "core/error.hpp"
 #include "optics/aperture.hpp"
 #include "optics/infinite_screen.hpp"
+#include "optics/layered_atmosphere.hpp"
 #include "optics/static_screen.hpp"
 #include "optics/von_karman.hpp"
 
@@ -237,6 +239,41 @@ TEST(ExtrudedScreenStatistics, FarReachingStencilMatchesTheory) {
   }
   report("D_x(120 px)", s.dx(120), vk.structure_function(120 * delta));
   report("D_y(120 px)", s.dy(120), vk.structure_function(120 * delta));
+}
+
+// (c) several layers: three extruded layers with 60 / 30 / 10 % of Cn², moved by different whole-pixel
+// distances, summed by LayeredAtmosphere: one von Kármán screen of the total r0.
+TEST(LayeredScreenStatistics, ThreeLayersAddUpToOneVonKarmanScreen) {
+  const Grid grid = Grid::symmetric(240, 0.5);
+  const StaticScreenGenerator gen(grid, kL0);
+  const InfiniteScreenModel model(grid, kL0, 0, 0.05);
+  const VonKarman vk(kR0Weak, kL0);
+  ScreenStats stats(grid, {1, 4, 16, 32});
+  LayeredAtmosphere<float> atmosphere(model, gen, {0.6, 0.3, 0.1}, kR0Weak, ShiftInterpolation::linear);
+  const double width = grid.n * grid.delta;
+  for (int e = 0; e < 800; ++e) {
+    Rng rng(11, e);
+    atmosphere.reset(rng);
+    atmosphere.advance({2 * width, 2.5 * width, 3 * width}, rng);
+    stats.add(atmosphere.phase());
+  }
+  std::printf("three layers (60/30/10 %% of Cn²), stencil p = 0.05, 800 envs:\n");
+  EXPECT_LT(std::abs(report("tip/tilt-removed variance", stats.tiptilt_removed, vk.variance_tiptilt_removed(kD))), 0.05);
+  EXPECT_LT(std::abs(report("piston-removed variance", stats.piston_removed, vk.variance_piston_removed(kD))), 0.05);
+  for (int lag : {1, 4, 16, 32}) {
+    const double th = vk.structure_function(lag * grid.delta);
+    char name[64];
+    std::snprintf(name, sizeof name, "D_x(%d px)", lag);
+    EXPECT_LT(std::abs(report(name, stats.dx(lag), th)), 0.05) << name;
+    std::snprintf(name, sizeof name, "D_y(%d px)", lag);
+    EXPECT_LT(std::abs(report(name, stats.dy(lag), th)), 0.05) << name;
+  }
+  // r0 only scales the sum: halving it multiplies the phase by 2^(5/6).
+  std::vector<float> before(atmosphere.phase(), atmosphere.phase() + grid.size());
+  atmosphere.set_r0(kR0Weak / 2);
+  const float* after = atmosphere.phase();
+  for (int i = 0; i < grid.size(); i += 997) EXPECT_NEAR(after[i], before[i] * std::pow(2.0, 5.0 / 6), 1e-4 * (1 + std::fabs(before[i])));
+  EXPECT_THROW(LayeredAtmosphere<float>(model, gen, {0.5, 0.4}, 0.1, ShiftInterpolation::linear), InputError);
 }
 
 TEST(ExtrudedScreenStatistics, ReferenceStencilShortRangeRightLargeScaleDeficient) {

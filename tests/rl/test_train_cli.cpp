@@ -65,6 +65,29 @@ TEST(TrainCli, SameSeedSameLogsAndEvalReadsTheCheckpoint) {
   EXPECT_EQ(run_cli("eval --checkpoint " + a + "/metrics.csv").code, 2);
 }
 
+// A run trained and tested on one shared screen, evaluated by `sapps eval --set` on 4 screens it never
+// saw: the test conditions change, the checkpoint's networks do not; other keys are refused.
+TEST(TrainCli, EvalOnOtherTestScreens) {
+  const std::string a = fresh_dir("shared");
+  const auto ra = run_cli("train" + kTiny + " --set train.total_steps=160 --set atmosphere.screens=shared "
+                          "--set eval.seed_offset=0 --seed 6 --out " + a);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  const std::string ckpt = " --checkpoint " + a + "/checkpoint.pt --seed 6";
+  const auto same = run_cli("eval" + ckpt);
+  ASSERT_EQ(same.code, 0) << same.out;
+  EXPECT_DOUBLE_EQ(same.last["coupling_mean"].get<double>(), ra.last["test_coupling_mean"].get<double>());
+  const auto other = run_cli("eval" + ckpt + " --set eval.seed_offset=1000000007 --set atmosphere.screens=per_env");
+  ASSERT_EQ(other.code, 0) << other.out;
+  EXPECT_NE(other.last["flat_coupling_mean"].get<double>(), same.last["flat_coupling_mean"].get<double>());
+  EXPECT_NE(other.last["coupling_mean"].get<double>(), same.last["coupling_mean"].get<double>());
+  EXPECT_EQ(other.last["overrides"].size(), 2u);
+  // The same overrides give the same figures.
+  EXPECT_EQ(run_cli("eval" + ckpt + " --set eval.seed_offset=1000000007 --set atmosphere.screens=per_env").last, other.last);
+  const auto refused = run_cli("eval" + ckpt + " --set network.hidden=32");
+  EXPECT_EQ(refused.code, 2) << refused.out;
+  EXPECT_EQ(refused.last.value("key", ""), "network.hidden") << refused.out;
+}
+
 TEST(TrainCli, KilledThenResumedEndsAsUninterrupted) {
   const std::string whole = fresh_dir("whole"), killed = fresh_dir("killed");
   const std::string args = kTiny + " --set train.total_steps=800 --seed 4";
