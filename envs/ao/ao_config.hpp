@@ -18,7 +18,7 @@ struct AoConfig {
 
   struct Atmosphere {
     bool enabled = true;
-    std::string mode = "dynamic";       // quasi_static | semi_dynamic | dynamic
+    std::string mode = "dynamic";       // quasi_static | semi_dynamic | dynamic | pass (dynamic over a LEO pass)
     double r0 = 0.10;                   // m, Fried parameter at r0_wavelength
     double r0_wavelength = 2.2e-6;      // m
     double outer_scale = 10.0;          // m
@@ -29,7 +29,29 @@ struct AoConfig {
     int static_oversampling = 16;       // low-frequency grid refinement of the initial screen
     double stencil_extra_pixel_p = 0.5; // extrusion stencil: geometric(p) offset of the extra pixel per row (0.5: reference)
     std::string screens = "per_env";    // per_env: each env its own screen stream | shared: every env the same screen
+    // Beyond the reference's one frozen layer (optics/turbulence_profile.hpp, optics/layered_atmosphere.hpp):
+    int layers = 1;                     // frozen-flow layers: octave bins of the Hufnagel–Valley profile below
+    std::string wind_profile = "constant";  // constant: every layer at velocity | bufton: each layer its Bufton speed
+    double zenith_angle = 0.0;          // deg, of the line of sight: r0 = atmosphere.r0 · cos(ζ)^(3/5) (mode pass: the pass's)
+    double hv_ground = 1.7e-14;         // Hufnagel–Valley A, m^(-2/3) (HV 5/7): the layers' shares of Cn²
+    double hv_wind_rms = 21.0;          // Hufnagel–Valley w, m/s (HV 5/7)
+    double bufton_ground = 5.0;         // m/s, Bufton wind at the ground
+    double bufton_peak = 30.0;          // m/s, its jet above the ground wind
+    double bufton_peak_altitude = 9400.0;  // m
+    double bufton_peak_width = 4800.0;  // m
   } atmosphere;
+
+  // atmosphere.mode = pass: a circular LEO orbit over the station (optics/leo_pass.hpp). An episode is
+  // short beside a pass (episode.steps × time_step), so each flies at one window of the pass: the pass
+  // from rise to set is cut into `windows` windows, and env i's e-th episode after a seeded reset is
+  // window (i + e) mod windows. Its zenith angle sets r0, its slew rate adds the apparent wind
+  // ω·h/sin ε to each layer at altitude h.
+  struct Pass {
+    double altitude = 500e3;            // m
+    double max_elevation = 90.0;        // deg, at closest approach
+    double min_elevation = 10.0;        // deg, the pass runs while the elevation is above this
+    int windows = 25;
+  } pass;
 
   struct Dm {
     std::string type = "modal";         // modal | zonal

@@ -35,7 +35,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
 
     // [atmosphere]
     KEY(atmosphere, enabled, {}, "", "false = no turbulence (flat incoming wavefront)"),
-    KEY(atmosphere, mode, {}, "quasi_static|semi_dynamic|dynamic", "quasi_static: one frozen screen per env; semi_dynamic: screen regenerated at reset; dynamic: frozen flow at atmosphere.velocity"),
+    KEY(atmosphere, mode, {}, "quasi_static|semi_dynamic|dynamic|pass", "quasi_static: one frozen screen per env; semi_dynamic: screen regenerated at reset; dynamic: frozen flow at atmosphere.velocity; pass: frozen flow seen from a LEO satellite's pass ([pass])"),
     KEY(atmosphere, r0, greater_than(0), "", "Fried parameter at atmosphere.r0_wavelength, m"),
     KEY(atmosphere, r0_wavelength, closed(1e-7, 2e-5), "", "wavelength at which r0 is quoted, m (r0 scales as λ^(6/5))"),
     KEY(atmosphere, outer_scale, greater_than(0), "", "von Kármán outer scale L0, m"),
@@ -45,6 +45,15 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(atmosphere, shift_interpolation, {}, "spline5|cubic|linear", "sub-pixel shift of the moving screen: spline5 = the reference's quintic B-spline, cubic, linear"),
     KEY(atmosphere, static_oversampling, closed(1, 64), "", "low-frequency refinement factor of the initial screen's spectrum (1 = none)"),
     KEY(atmosphere, screens, {}, "per_env|shared", "per_env: env i draws its screens from its own random stream (the reference: independent screens); shared: every env (of one seed) draws the same screens, one turbulence profile for all"),
+    KEY(atmosphere, layers, closed(1, 16), "", "frozen-flow layers (dynamic, pass): 1 = the reference's one layer; more = octave bins of the Hufnagel–Valley profile up to 30 km, each its share of Cn², summing to atmosphere.r0"),
+    KEY(atmosphere, wind_profile, {}, "constant|bufton", "constant: every layer at atmosphere.velocity; bufton: each layer at its Cn²-weighted Bufton speed (keeps the Greenwood frequency)"),
+    KEY(atmosphere, zenith_angle, closed(0, 89), "", "deg; r0 = atmosphere.r0 · cos(ζ)^(3/5) (atmosphere.r0 is the zenith value); mode pass uses the pass's own"),
+    KEY(atmosphere, hv_ground, closed(0, 1e-10), "", "Hufnagel–Valley ground strength A, m^(-2/3) (HV 5/7: 1.7e-14); shapes the layers' shares"),
+    KEY(atmosphere, hv_wind_rms, closed(0, 200), "", "Hufnagel–Valley rms wind w, m/s (HV 5/7: 21)"),
+    KEY(atmosphere, bufton_ground, closed(0, 200), "", "Bufton wind at the ground, m/s"),
+    KEY(atmosphere, bufton_peak, closed(0, 200), "", "Bufton jet stream above the ground wind, m/s"),
+    KEY(atmosphere, bufton_peak_altitude, closed(0, 30000), "", "Bufton jet altitude, m"),
+    KEY(atmosphere, bufton_peak_width, open_closed(0, 30000), "", "Bufton jet width, m"),
     KEY(atmosphere, stencil_extra_pixel_p, closed(0.001, 1), "", "extrusion stencil: the extra pixel of each row lies a geometric(p) number of pixels from the edge; 0.5 is the reference (its screens lose large-scale x structure, D_x(120 px) about 17% low); 0.05 restores the statistics"),
 
     // [dm]
@@ -97,6 +106,12 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(reward, strehl_weight, closed(0, 1000), "", "weight of the Strehl ratio"),
     KEY(reward, threshold_enabled, {}, "", "replace rewards below reward.threshold by −1"),
     KEY(reward, threshold, any_value(), "", "threshold of reward.threshold_enabled"),
+
+    // [pass]
+    KEY(pass, altitude, closed(100e3, 5000e3), "", "atmosphere.mode = pass: circular orbit altitude, m"),
+    KEY(pass, max_elevation, open_closed(0, 90), "", "elevation at closest approach, deg"),
+    KEY(pass, min_elevation, closed(0, 89), "", "the pass runs above this elevation, deg; < pass.max_elevation"),
+    KEY(pass, windows, closed(1, 100000), "", "the pass is cut into this many windows; env i's e-th episode after a seeded reset flies window (i + e) mod windows"),
 
     // [episode]
     KEY(episode, steps, closed(1, 1000000), "", "steps per episode (truncation)"),
@@ -171,6 +186,16 @@ void validate_ao_config(const AoConfig& config) {
   ao_config_registry().check_ranges(config);
 
   // Cross-key checks: only what the physics or the arithmetic really needs.
+  const auto& a = config.atmosphere;
+  const bool layered = a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass";
+  if (layered && a.enabled && a.mode != "dynamic" && a.mode != "pass")
+    throw ConfigError(a.layers > 1 ? "atmosphere.layers" : "atmosphere.wind_profile",
+                      "several layers or a wind profile need atmosphere.mode = dynamic or pass (a frozen screen has one)");
+  if (layered && a.enabled && !a.screen_file.empty())
+    throw ConfigError("atmosphere.screen_file", "a fixed screen replaces the one layer of the reference; it cannot with "
+                                                "atmosphere.layers > 1, a wind profile or a pass");
+  if (a.mode == "pass" && !(config.pass.min_elevation < config.pass.max_elevation))
+    throw ConfigError("pass.min_elevation", "must be < pass.max_elevation");
   const auto& r = config.reward;
   if (r.tilt_weight != 0 && 2 * r.tilt_edge_width > config.detector.pixels)
     throw ConfigError("reward.tilt_edge_width",

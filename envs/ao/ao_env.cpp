@@ -7,12 +7,17 @@
 #include "core/error.hpp"
 #include "core/float16.hpp"
 #include "optics/infinite_screen.hpp"
+#include "optics/layered_atmosphere.hpp"
 #include "optics/ssim.hpp"
 #include "optics/static_screen.hpp"
 #include "optics/von_karman.hpp"
 #include "optics/zonal_dm.hpp"
 
 namespace sapps {
+
+namespace {
+constexpr double kDegree = 3.14159265358979323846 / 180;
+}  // namespace
 
 // Env i's screens come from stream 2i; with atmosphere.screens = shared every env takes stream 0
 // (env 0's), so all envs of a seed see one turbulence profile. Noise streams stay per env (2i + 1).
@@ -93,6 +98,7 @@ void AoEnv::finish_transition(Transition& out, bool count_step) {
   out.info.set("tilt_error", last_.tilt_error);
   out.info.set("dm_surface_std", system_->surface_std(mirror_.positions().data()));
   out.info.set("time", time_);
+  atmosphere_info(out.info);
 }
 
 namespace {
@@ -104,7 +110,11 @@ class AoEnvImpl final : public AoEnv {
     const auto& a = system_->config().atmosphere;
     if (a.enabled) {
       r0_ = r0_at(a.r0, a.r0_wavelength, system_->config().sim.wavelength);
-      dynamic_ = a.mode == "dynamic";
+      // atmosphere.r0 is the zenith value: a slanted line of sight crosses more turbulence.
+      if (a.zenith_angle != 0 && a.mode != "pass") r0_ *= std::pow(std::cos(a.zenith_angle * kDegree), 0.6);
+      dynamic_ = a.mode == "dynamic" || a.mode == "pass";
+      layered_ = !system_->turbulence_layers().empty();
+      for (const TurbulenceLayer& l : system_->turbulence_layers()) layer_speeds_.push_back(l.speed);
       // The screen (about 1 MB of state) is allocated and drawn when first needed (reset or step):
       // building many envs stays cheap, and a seeded reset does not draw twice.
     }
@@ -112,6 +122,8 @@ class AoEnvImpl final : public AoEnv {
 
   void reset(std::optional<uint64_t> seed, std::vector<double>& obs, Info& info) override {
     const auto& c = system_->config();
+    episodes_since_seed_ = seed ? 0 : episodes_since_seed_ + 1;
+    if (system_->leo_pass()) enter_pass_window();
     if (seed) {
       screen_rng_ = Rng(*seed, screen_stream());
       noise_rng_ = Rng(*seed, 2 * uint64_t(index_) + 1);
@@ -160,7 +172,12 @@ class AoEnvImpl final : public AoEnv {
     ensure_screen();
     const auto& a = system_->config().atmosphere;
     time_ += a.time_step;
-    if (screen_ && dynamic_) screen_->advance(a.velocity * a.time_step, screen_rng_);
+    if (layered_ && layered_atm_) {
+      for (size_t i = 0; i < layer_speeds_.size(); ++i) layer_distances_[i] = layer_speeds_[i] * a.time_step;
+      layered_atm_->advance(layer_distances_, screen_rng_);
+    } else if (screen_ && dynamic_) {
+      screen_->advance(a.velocity * a.time_step, screen_rng_);
+    }
   }
 
   void measure_now(const std::vector<double>* actuators, Transition& out, bool count_step) override {
@@ -182,6 +199,7 @@ class AoEnvImpl final : public AoEnv {
   void set_screen(const std::vector<double>& phase) override { load_screen(phase); }
 
   void load_screen(const std::vector<double>& phase) const {
+    if (layered_) throw InputError("a fixed screen replaces the reference's one layer; this env has several (or a pass)");
     if (int(phase.size()) != system_->pupil().size())
       throw InputError("screen has " + std::to_string(phase.size()) + " values, expected " +
                        std::to_string(system_->pupil().size()));
@@ -199,17 +217,53 @@ class AoEnvImpl final : public AoEnv {
 
   const Real* phase() const {
     if (!has_screen_) return nullptr;
+    if (layered_) return layered_atm_->phase();
     return dynamic_ ? screen_->phase() : static_.data();
+  }
+
+  // The layers of atmosphere.layers > 1, a wind profile or a pass, created on first use.
+  LayeredAtmosphere<Real>& layered() const {
+    if (!layered_atm_) {
+      std::vector<double> fractions;
+      for (const TurbulenceLayer& l : system_->turbulence_layers()) fractions.push_back(l.fraction);
+      layered_atm_ = std::make_unique<LayeredAtmosphere<Real>>(system_->infinite_screens(), system_->static_screens(),
+                                                               fractions, current_r0(), interpolation());
+      layer_distances_.assign(fractions.size(), 0.0);
+    }
+    return *layered_atm_;
+  }
+
+  // The pass window of this episode (env i's e-th episode after a seeded reset: window (i + e)):
+  // its zenith angle sets r0, its slew the layers' speeds.
+  void enter_pass_window() {
+    window_ = system_->pass_window(index_ + episodes_since_seed_);
+    layer_speeds_ = window_.layer_speeds;
+    if (layered_atm_) layered_atm_->set_r0(current_r0());
+  }
+
+  double current_r0() const {
+    return system_->leo_pass() ? r0_ * std::pow(std::cos(window_.zenith_angle), 0.6) : r0_;
+  }
+
+  ShiftInterpolation interpolation() const {
+    const std::string& si = system_->config().atmosphere.shift_interpolation;
+    return si == "spline5" ? ShiftInterpolation::spline5 : si == "cubic" ? ShiftInterpolation::cubic : ShiftInterpolation::linear;
+  }
+
+  void atmosphere_info(Info& info) const override {
+    if (!layered_) return;
+    info.set("r0", current_r0());
+    if (system_->leo_pass()) {
+      info.set("elevation", window_.elevation / kDegree);
+      info.set("pass_time", window_.time);
+    }
   }
 
   // The frozen-flow screen of dynamic mode, created on first use.
   InfiniteScreen<Real>& infinite() const {
     if (!screen_) {
-      const std::string& si = system_->config().atmosphere.shift_interpolation;
-      const ShiftInterpolation interp = si == "spline5" ? ShiftInterpolation::spline5
-                                        : si == "cubic" ? ShiftInterpolation::cubic
-                                                        : ShiftInterpolation::linear;
-      screen_ = std::make_unique<InfiniteScreen<Real>>(system_->infinite_screens(), system_->static_screens(), r0_, interp);
+      screen_ = std::make_unique<InfiniteScreen<Real>>(system_->infinite_screens(), system_->static_screens(), r0_,
+                                                       interpolation());
     }
     return *screen_;
   }
@@ -220,7 +274,9 @@ class AoEnvImpl final : public AoEnv {
       load_screen(*file);
       return;
     }
-    if (dynamic_) {
+    if (layered_) {
+      layered().reset(screen_rng_);
+    } else if (dynamic_) {
       infinite().reset(screen_rng_);
     } else {
       static_.resize(system_->pupil().size());
@@ -242,6 +298,12 @@ class AoEnvImpl final : public AoEnv {
   mutable bool has_screen_ = false;
   mutable std::unique_ptr<InfiniteScreen<Real>> screen_;
   mutable std::vector<Real> static_;
+  bool layered_ = false;  // several layers, a wind profile or a pass (optics/layered_atmosphere.hpp)
+  mutable std::unique_ptr<LayeredAtmosphere<Real>> layered_atm_;
+  mutable std::vector<double> layer_distances_;
+  std::vector<double> layer_speeds_;  // m/s per layer (the pass window's, in a pass)
+  int episodes_since_seed_ = 0;
+  AoSystem::PassWindow window_;
 };
 
 }  // namespace

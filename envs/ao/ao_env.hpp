@@ -52,6 +52,8 @@ class AoEnv : public Env {
   void quantise(const std::vector<double>& obs, std::vector<double>& out) const;
   std::vector<double> clip_action(const std::vector<double>& action) const;
   uint64_t screen_stream() const;  // the screen's random stream of this env (atmosphere.screens)
+  // The atmosphere's own diagnostics of a step (a pass's elevation, the layers' r0), if any.
+  virtual void atmosphere_info(Info&) const {}
 
   std::shared_ptr<const AoSystem> system_;
   int index_;

@@ -137,6 +137,38 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
   if (config_.atmosphere.enabled)
     static_screens_ = std::make_unique<StaticScreenGenerator>(pupil_, config_.atmosphere.outer_scale,
                                                               config_.atmosphere.static_oversampling);
+
+  const auto& a = config_.atmosphere;
+  if (a.enabled && (a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass")) {
+    const HufnagelValley hv{a.hv_ground, a.hv_wind_rms};
+    const BuftonWind wind{a.bufton_ground, a.bufton_peak, a.bufton_peak_altitude, a.bufton_peak_width};
+    layers_ = profile_layers(a.layers, hv, wind);
+    if (a.wind_profile == "constant")
+      for (TurbulenceLayer& l : layers_) l.speed = a.velocity;
+  }
+  if (a.enabled && a.mode == "pass") {
+    constexpr double kDeg = 3.14159265358979323846 / 180;
+    LeoPassParams p;
+    p.altitude = config_.pass.altitude;
+    p.max_elevation = config_.pass.max_elevation * kDeg;
+    p.min_elevation = config_.pass.min_elevation * kDeg;
+    pass_ = std::make_unique<LeoPass>(p);
+  }
+}
+
+AoSystem::PassWindow AoSystem::pass_window(int w) const {
+  PassWindow out;
+  if (!pass_) return out;
+  const double T = pass_->half_duration();
+  const int K = config_.pass.windows;
+  out.time = -T + (w % K + 0.5) * 2 * T / K;
+  out.elevation = pass_->elevation(out.time);
+  out.zenith_angle = pass_->zenith_angle(out.time);
+  const double slew = pass_->slew_rate(out.time), s = std::sin(out.elevation);
+  // The line of sight crosses a layer at altitude h at range h / sin ε and sweeps it at ω h / sin ε,
+  // taken along the layer's wind (the larger of the two ways they can add).
+  for (const TurbulenceLayer& l : layers_) out.layer_speeds.push_back(l.speed + slew * l.altitude / s);
+  return out;
 }
 
 int AoSystem::num_actuators() const { return modal_dm_ ? modal_dm_->num_modes() : zonal_dm_->num_actuators(); }

@@ -11,7 +11,9 @@
 #include "optics/fiber_coupling.hpp"
 #include "optics/fiber_modes.hpp"
 #include "optics/grid.hpp"
+#include "optics/leo_pass.hpp"
 #include "optics/modal_dm.hpp"
+#include "optics/turbulence_profile.hpp"
 #include "optics/photodetector.hpp"
 #include "optics/pupil_readout.hpp"
 #include "optics/strehl_meter.hpp"
@@ -53,6 +55,18 @@ class AoSystem {
   const StaticScreenGenerator& static_screens() const { return *static_screens_; }
   // The screen of atmosphere.screen_file (validated at construction), or null.
   const std::vector<double>* screen_file_phase() const { return screen_file_.empty() ? nullptr : &screen_file_; }
+  // The frozen-flow layers beyond the reference's one (atmosphere.layers > 1, a wind profile, or a
+  // pass): altitude, share of Cn² and wind speed of each; empty for the reference's single layer.
+  const std::vector<TurbulenceLayer>& turbulence_layers() const { return layers_; }
+  // atmosphere.mode = pass: the pass; null otherwise.
+  const LeoPass* leo_pass() const { return pass_.get(); }
+  // The pass at window w (0 … pass.windows − 1): its zenith angle (rad) and each layer's speed
+  // (its wind plus the line of sight's slew across it, m/s).
+  struct PassWindow {
+    double time = 0, elevation = 0, zenith_angle = 0;
+    std::vector<double> layer_speeds;
+  };
+  PassWindow pass_window(int w) const;
   // The extrusion model of frozen-flow screens; built on first use (thread-safe).
   const InfiniteScreenModel& infinite_screens() const;
   // The Shack-Hartmann sensor and its reconstructor (modes x slopes); built on first use (thread-safe).
@@ -96,6 +110,8 @@ class AoSystem {
   std::vector<double> unaberrated_obs_;
   std::unique_ptr<StaticScreenGenerator> static_screens_;
   std::vector<double> screen_file_;
+  std::vector<TurbulenceLayer> layers_;
+  std::unique_ptr<LeoPass> pass_;
   mutable std::once_flag infinite_once_, sh_once_;
   mutable std::unique_ptr<InfiniteScreenModel> infinite_screens_;
   mutable std::unique_ptr<ShackHartmannSensor> sh_;

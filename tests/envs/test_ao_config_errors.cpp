@@ -141,7 +141,7 @@ TEST(ConfigErrors, OutOfRangeNamesKeyAndRange) {
 
   const ConfigError mode = override_error("atmosphere.mode=frozen");
   EXPECT_EQ(mode.key(), "atmosphere.mode");
-  EXPECT_NE(what(mode).find("must be one of quasi_static|semi_dynamic|dynamic, got \"frozen\""), std::string::npos)
+  EXPECT_NE(what(mode).find("must be one of quasi_static|semi_dynamic|dynamic|pass, got \"frozen\""), std::string::npos)
       << what(mode);
 
   const ConfigError odd = override_error("sim.pupil_pixels=17");

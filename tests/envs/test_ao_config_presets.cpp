@@ -166,9 +166,9 @@ TEST(ConfigPresets, RequiredKeysExist) {
   for (const char* key : {"atmosphere.enabled", "atmosphere.mode", "atmosphere.r0", "atmosphere.velocity",
                           "atmosphere.screen_file", "sim.precision", "shack_hartmann.photon_noise"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One registry entry per member of AoConfig: sim 6, atmosphere 12, dm 12, action 2, fiber 8, detector 7,
-  // observation 2, reward 8, episode 2, shack_hartmann 10, spgd 3.
-  EXPECT_EQ(keys.size(), 72u);
+  // One registry entry per member of AoConfig: sim 6, atmosphere 21, dm 12, action 2, fiber 8, detector 7,
+  // observation 2, reward 8, pass 4, episode 2, shack_hartmann 10, spgd 3.
+  EXPECT_EQ(keys.size(), 85u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";
@@ -272,7 +272,7 @@ TEST(ConfigDocs, ReferenceHasEveryKeyWithTypeDefaultAndRange) {
   for (const std::string& key : ao_config_keys()) EXPECT_NE(md.find("| `" + key + "` |"), std::string::npos) << key;
   EXPECT_NE(md.find("| `atmosphere.r0` | float | `0.1` | > 0 |"), std::string::npos);
   EXPECT_NE(md.find("| `sim.pupil_pixels` | int | `240` | in [16, 2048] and even |"), std::string::npos);
-  EXPECT_NE(md.find("| `atmosphere.mode` | enum | `dynamic` | `quasi_static` \\| `semi_dynamic` \\| `dynamic` |"),
+  EXPECT_NE(md.find("| `atmosphere.mode` | enum | `dynamic` | `quasi_static` \\| `semi_dynamic` \\| `dynamic` \\| `pass` |"),
             std::string::npos);
   EXPECT_NE(md.find("| `reward.coupling_normaliser` | float | `0.757` | >= 0 |"), std::string::npos);
   EXPECT_NE(md.find("| `atmosphere.screen_file` | string | `\"\"` | any string |"), std::string::npos);
