@@ -18,7 +18,7 @@ void add_baseline_command(CLI::App& app) {
   auto o = std::make_shared<Options>();
   auto* cmd = app.add_subcommand("baseline", "coupling statistics of a classical controller over static screens");
   add_config_options(cmd, o->config);
-  cmd->add_option("--controller", o->controller, "flat|shack-hartmann|spgd|oracle")->capture_default_str();
+  cmd->add_option("--controller", o->controller, "flat|shack-hartmann|spgd|oracle|oracle-action (the oracle's mirror asked for through the RL action space)")->capture_default_str();
   cmd->add_option("--screens", o->screens, "number of independent screens")->capture_default_str();
   cmd->add_option("--seed", o->seed, "seed of the screens and of the controller's noise")->capture_default_str();
   cmd->add_option("--iterations", o->iterations, "loop iterations per screen (0: the config's per-step count)");

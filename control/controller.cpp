@@ -13,7 +13,8 @@ std::unique_ptr<AoController> make_controller(const std::string& name, const AoS
   if (name == "shack-hartmann") return std::make_unique<ShackHartmannController>(system, seed);
   if (name == "spgd") return std::make_unique<SpgdController>(system, seed);
   if (name == "oracle") return std::make_unique<OracleController>(system);
-  throw ConfigError("controller", "'" + name + "' is not one of flat|shack-hartmann|spgd|oracle");
+  if (name == "oracle-action") return std::make_unique<OracleController>(system, true);
+  throw ConfigError("controller", "'" + name + "' is not one of flat|shack-hartmann|spgd|oracle|oracle-action");
 }
 
 }  // namespace sapps

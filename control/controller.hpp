@@ -20,7 +20,7 @@ class AoController {
   virtual void converge(AoEnv& env, int iterations, Transition& out) = 0;
 };
 
-// "flat" | "shack-hartmann" | "spgd" | "oracle"; `seed` feeds the controller's own noise stream.
+// "flat" | "shack-hartmann" | "spgd" | "oracle" | "oracle-action"; `seed` feeds the controller's own noise stream.
 std::unique_ptr<AoController> make_controller(const std::string& name, const AoSystem& system, uint64_t seed);
 
 }  // namespace sapps

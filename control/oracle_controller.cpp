@@ -8,7 +8,8 @@
 
 namespace sapps {
 
-OracleController::OracleController(const AoSystem& system) : system_(system) {
+OracleController::OracleController(const AoSystem& system, bool through_action_space)
+    : system_(system), through_action_space_(through_action_space) {
   const auto& ap = system_.aperture();
   for (int p = 0; p < int(ap.size()); ++p)
     if (ap[p] != 0) pixels_.push_back(p);
@@ -32,9 +33,11 @@ OracleController::OracleController(const AoSystem& system) : system_(system) {
   for (int j = 0; j < nm; ++j)
     for (int i = 0; i < np; ++i) projector_[size_t(j) * np + i] = -pinv(j, i) / k;
   commands_.assign(nm, 0.0);
+  action_.assign(size_t(system_.action_dim()), 0.0);
+  mapped_.assign(nm, 0.0);
 }
 
-void OracleController::project(AoEnv& env) {
+void OracleController::project(const AoEnv& env) {
   env.screen_phase(screen_);
   const int nm = system_.num_actuators(), np = int(pixels_.size());
   for (int j = 0; j < nm; ++j) {
@@ -45,15 +48,28 @@ void OracleController::project(AoEnv& env) {
   }
 }
 
+const std::vector<double>& OracleController::action_for(const AoEnv& env) {
+  project(env);
+  system_.action_from_actuators(commands_.data(), action_.data());
+  return action_;
+}
+
+const std::vector<double>& OracleController::mirror() {
+  if (!through_action_space_) return commands_;
+  system_.action_from_actuators(commands_.data(), action_.data());
+  system_.actuators_from_action(action_.data(), mapped_.data());
+  return mapped_;
+}
+
 void OracleController::step(AoEnv& env, Transition& out) {
   env.advance_time();  // the oracle sees the atmosphere it will be scored on
   project(env);
-  env.measure_now(&commands_, out, true);
+  env.measure_now(&mirror(), out, true);
 }
 
 void OracleController::converge(AoEnv& env, int, Transition& out) {
   project(env);
-  env.measure_now(&commands_, out);
+  env.measure_now(&mirror(), out);
 }
 
 }  // namespace sapps

@@ -227,6 +227,37 @@ void AoSystem::actuators_from_action(const double* action, double* act) const {
   }
 }
 
+void AoSystem::action_from_actuators(const double* actuators, double* action) const {
+  const auto& dm = config_.dm;
+  const double bound = config_.action.bound;
+  if (zonal_dm_) {
+    for (int i = 0; i < action_dim_; ++i) action[i] = std::clamp(actuators[i] / dm.actuator_stroke, -bound, bound);
+    return;
+  }
+  if (!surface_std_normalised_) {
+    for (int i = 0; i < action_dim_; ++i) action[i] = std::clamp(actuators[i + 1] / dm.stroke, -bound, bound);
+    return;
+  }
+  // The forward map is act = s·[p, a/w] with s > 0 setting the surface std to T = c_mult·λ_sci. For
+  // the shape r = actuators[1:] the piston is free: find s with std([s·p, r]) = T. The squared std is
+  // a quadratic in s, A s² + B s + C (read off at s = 0, ±1); then a = w·r/s.
+  std::vector<double> c(actuators, actuators + action_dim_ + 1);
+  const auto squared_std = [&](double s) {
+    c[0] = s * dm.piston_weight;
+    const double v = modal_dm_->surface_std_full_grid(c.data());
+    return v * v;
+  };
+  const double f0 = squared_std(0), fp = squared_std(1), fm = squared_std(-1);
+  const double A = 0.5 * (fp + fm) - f0, B = 0.5 * (fp - fm), C = f0;
+  const double T = dm.c_mult * config_.sim.science_wavelength;
+  const double disc = B * B - 4 * A * (C - T * T);
+  double s = disc >= 0 && A > 0 ? (-B + std::sqrt(disc)) / (2 * A) : 0;
+  // No positive solution: the shape alone is beyond the surface std (the closest is s at the vertex,
+  // or as small as the action box allows).
+  if (!(s > 0)) s = std::max(A > 0 ? -B / (2 * A) : 0.0, 1e-300);
+  for (int i = 0; i < action_dim_; ++i) action[i] = std::clamp(action_weights_[i] * actuators[i + 1] / s, -bound, bound);
+}
+
 double AoSystem::surface_std(const double* actuators) const {
   return modal_dm_ ? modal_dm_->surface_std_full_grid(actuators) : 0.0;
 }

@@ -75,6 +75,11 @@ class AoSystem {
 
   // Mirror actuators (metres per mode, or per actuator) from a validated action.
   void actuators_from_action(const double* action, double* actuators) const;
+  // Its inverse: the action whose mirror is `actuators` up to piston (which no measure sees), as a
+  // teacher that sets the mirror in metres is heard through the action space. Exact when that mirror
+  // fits the mapping (reference_std: its shape at the fixed surface std; stroke: within the stroke);
+  // otherwise the nearest such action, clipped to the action box.
+  void action_from_actuators(const double* actuators, double* action) const;
   // Surface std over the full grid (the reference's normalisation quantity), modal DMs only.
   double surface_std(const double* actuators) const;
   // One measurement of the pupil field with the given screen (radians at sim.wavelength, may be null)
