@@ -13,8 +13,8 @@ nlohmann::json export_checkpoint(const std::string& checkpoint, const std::strin
                                  const std::string& weights) {
   if (weights != "f32" && weights != "f16") throw ConfigError("--weights", "must be f32 or f16, not '" + weights + "'");
   const TrainConfig c = checkpoint_config(checkpoint, config_dir);
-  if (c.train.algorithm != "ppo")
-    throw InputError(checkpoint + ": only PPO actors can be exported so far (train.algorithm = " + c.train.algorithm + ")");
+  if (c.train.algorithm != "ppo" && c.train.algorithm != "imitation")
+    throw InputError(checkpoint + ": only PPO (and imitation) actors can be exported so far (train.algorithm = " + c.train.algorithm + ")");
   // The spaces come from the env (for a plant: its handshake, no flight).
   const std::unique_ptr<Env> probe = TrainEnvs(c).make(0, 0);
   const Box& a = probe->action_space();

@@ -10,6 +10,7 @@
 #include "envs/ao/ao_config.hpp"
 #include "envs/mujoco/mujoco_config.hpp"
 #include "envs/quadcopter/quadcopter_config.hpp"
+#include "rl/imitation_config.hpp"
 #include "rl/offpolicy_config.hpp"
 #include "rl/ppo_config.hpp"
 
@@ -46,9 +47,11 @@ struct TrainConfig {
   LipsNetConfig lipsnet;
   // The off-policy algorithms (train.algorithm = sac | td3 | ddpg; rl/offpolicy.hpp), CleanRL's defaults.
   OffPolicyConfig offpolicy;
+  // Teacher–student training (train.algorithm = imitation; rl/imitation.hpp).
+  ImitationConfig imitation;
 
   struct Train {
-    std::string algorithm = "ppo";    // ppo | sac | td3 | ddpg
+    std::string algorithm = "ppo";    // ppo | sac | td3 | ddpg | imitation
     int64_t total_steps = 3'840'000;  // env steps (1200 epochs × 3200 in the thesis)
     int64_t steps_per_epoch = 3200;
     int envs = 50;                    // training envs

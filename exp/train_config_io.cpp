@@ -128,8 +128,18 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(offpolicy, sac_log_std_min, closed(-20, 20), "", "sac: lower bound of log σ"),
     KEY(offpolicy, sac_log_std_max, closed(-20, 20), "", "sac: upper bound of log σ"),
 
+    // [imitation]
+    KEY(imitation, teacher, {}, "oracle", "oracle: the least-squares mirror of the true phase, asked for through the action space (the student sees only the detector)"),
+    KEY(imitation, clone_steps, closed(1, 1e10), "", "env steps (all envs) of teacher rollouts before the first fit (behaviour cloning)"),
+    KEY(imitation, rounds, closed(0, 1000), "", "DAgger rounds after behaviour cloning: the student acts, the teacher labels"),
+    KEY(imitation, round_steps, closed(1, 1e10), "", "env steps per DAgger round"),
+    KEY(imitation, teacher_share, closed(0, 1), "", "round r executes the teacher's action with probability teacher_share^r, the student's mean otherwise"),
+    KEY(imitation, epochs, closed(1, 10000), "", "passes over all data so far after each collection"),
+    KEY(imitation, batch_size, closed(1, 1'000'000), "", "minibatch of the fit"),
+    KEY(imitation, lr, open_closed(0, 1), "", "Adam learning rate of the actor's mean (MSE to the teacher's actions)"),
+
     // [train]
-    KEY(train, algorithm, {}, "ppo|sac|td3|ddpg", "ppo: the [ppo] section (on-policy, rl/ppo.cpp); sac, td3, ddpg: the [offpolicy] section (rl/offpolicy.hpp)"),
+    KEY(train, algorithm, {}, "ppo|sac|td3|ddpg|imitation", "ppo: the [ppo] section (on-policy, rl/ppo.cpp); sac, td3, ddpg: the [offpolicy] section (rl/offpolicy.hpp); imitation: a detector-only student of a privileged teacher (the [imitation] section, rl/imitation.hpp), saved as a PPO checkpoint"),
     KEY(train, total_steps, closed(1, 1e12), "", "env steps of the whole run; >= train.steps_per_epoch"),
     KEY(train, steps_per_epoch, closed(1, 1e10), "", "env steps between evaluations; a multiple of ppo.steps_per_collect"),
     KEY(train, envs, closed(1, 4096), "", "training envs"),
@@ -311,6 +321,10 @@ void validate_train_config(const TrainConfig& c) {
     throw ConfigError("offpolicy.exploration_noise", "ou is for ddpg only, got train.algorithm = " + c.train.algorithm);
   if (c.offpolicy.sac_log_std_min >= c.offpolicy.sac_log_std_max)
     throw ConfigError("offpolicy.sac_log_std_min", "must be < offpolicy.sac_log_std_max");
+  if (c.train.algorithm == "imitation" && (!task.is_ao() || c.regulariser.kind != "none"))
+    throw ConfigError(task.is_ao() ? "regulariser.kind" : "train.algorithm",
+                      "imitation learns from the AO oracle (env.kind = ao) with regulariser.kind = none; fine-tune with PPO "
+                      "(+SAPPS) from its checkpoint (--init-from)");
   if (c.regulariser.kind.starts_with("lipsnet") && c.network.kind != "ao")
     throw ConfigError("regulariser.kind", "lipsnet_g and lipsnet_l need network.kind = ao (LipsNet sits on its combiner), got " +
                                               toml_quote(c.network.kind));

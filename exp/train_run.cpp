@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "control/controller.hpp"
+#include "control/oracle_controller.hpp"
 #include "core/atomic_file.hpp"
 #include "core/config_registry.hpp"
 #include "core/error.hpp"
@@ -25,6 +26,7 @@
 #include "exp/train_config_io.hpp"
 #include "exp/tensorboard_writer.hpp"
 #include "exp/train_envs.hpp"
+#include "rl/imitation.hpp"
 #include "rl/offpolicy.hpp"
 #include "rl/smoothness.hpp"
 
@@ -459,6 +461,13 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   TrainSummary s;
   if (c.train.algorithm == "ppo") {
     s = train_ppo(run, envs, evaluate, sink, show);
+  } else if (c.train.algorithm == "imitation") {
+    // The teacher sees what the student cannot: each env's true phase (control/oracle_controller).
+    OracleController oracle(*made.ao_system(), true);
+    const TeacherLabel label = [&](VectorEnv& v, int i, std::vector<double>& action) {
+      action = oracle.action_for(dynamic_cast<const AoEnv&>(dynamic_cast<FrameStack&>(v.env(i)).inner()));
+    };
+    s = train_imitation(run, c.imitation, envs, label, evaluate, sink, show);
   } else {
     OffPolicyRun off = make_offpolicy_run(c, seed);
     off.out_dir = out_dir;
@@ -514,7 +523,7 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   const std::unique_ptr<Env> probe = made.make(0, seed);
   const int S = probe->observation_space().size(), A = probe->action_space().size();
   std::unique_ptr<PolicyView> policy;
-  if (c.train.algorithm == "ppo") {
+  if (c.train.algorithm == "ppo" || c.train.algorithm == "imitation") {  // both write PPO checkpoints
     policy = LoadedPolicy::load(checkpoint, S, A, run);
   } else {
     policy = load_offpolicy_policy(checkpoint, S, A, make_offpolicy_run(c, seed));

@@ -80,5 +80,12 @@ struct PpoRun;
 // The networks of a PPO checkpoint (rl/ppo.cpp), built from `run` and the env's sizes; FileError if
 // the file is missing, not a checkpoint, or of other networks.
 ActorCritic load_actor_critic(const std::string& path, int state_dim, int action_dim, const PpoRun& run);
+// A PPO run's networks for these sizes, initialised as train_ppo initialises them.
+ActorCritic make_ppo_model(const PpoRun& run, int state_dim, int action_dim);
+// A PPO checkpoint of these networks alone, as `sapps eval`, `export` and `train --init-from` read it:
+// a fresh Adam state, no updates, the return statistics at their start (the cloned actor of
+// rl/imitation.cpp; not resumable as a PPO run).
+void save_as_ppo_checkpoint(ActorCritic& model, const PpoRun& run, int state_dim, int action_dim, int epoch,
+                            int64_t steps, const std::string& path);
 
 }  // namespace sapps

@@ -748,6 +748,27 @@ LoadedPolicy::Progress LoadedPolicy::stored_progress(const std::string& path) {
   }
 }
 
+ActorCritic make_ppo_model(const PpoRun& run, int state_dim, int action_dim) {
+  return ActorCritic(run.network, run.regulariser, run.lipsnet, layout_of(run, state_dim, action_dim), action_dim);
+}
+
+void save_as_ppo_checkpoint(ActorCritic& model, const PpoRun& run, int state_dim, int action_dim, int epoch,
+                            int64_t steps, const std::string& path) {
+  OptimiserGroups groups;
+  const auto fresh = make_optimiser(model, run, groups);  // PPO starts its own Adam from these networks
+  torch::serialize::OutputArchive out, m, o;
+  model->save(m);
+  fresh->save(o);
+  out.write("model", m);
+  out.write("optimiser", o);
+  out.write("optimiser_groups", torch::tensor(fresh->group_sizes(), torch::kInt64));
+  out.write("steps", i64(steps));
+  out.write("updates", i64(0));
+  out.write("epoch", i64(epoch));
+  out.write("ret_rms", f64s({0.0, 1.0, 0.0}));  // RunningMeanStd{}: no returns seen yet
+  finish_checkpoint(out, path, run.config_toml, state_dim, action_dim);
+}
+
 double time_actor_inference_us(const PpoRun& run, int state_dim, int action_dim, int batch, int calls) {
   set_torch_threads();
   torch::manual_seed(run.seed);

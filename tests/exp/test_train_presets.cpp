@@ -43,6 +43,8 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
   for (const char* name : {"caps", "ppo", "sapps"}) expected.push_back(std::string("quadcopter/") + name);
   for (const char* r : {"r1", "r2", "r3", "r4", "r5", "r6"}) expected.push_back(std::string("ao/rewards/") + r);  // Appendix E.2.3
   expected.push_back("toy/reach/ppo");  // the toy task (envs/toy/)
+  expected.push_back("ao/imitation/oracle");  // the teacher–student of issue 15 and its fine-tuning experiment
+  for (const char* name : {"caps", "lipsnet_g", "lipsnet_l", "ppo", "sapps"}) expected.push_back(std::string("ao/imitation/") + name);
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
@@ -65,6 +67,11 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
       const auto bar = file.find('_');
       EXPECT_EQ(c.train.algorithm, file.substr(0, bar));
       EXPECT_EQ(c.regulariser.kind, bar == std::string::npos ? "none" : file.substr(bar + 1));
+      continue;
+    }
+    if (name == "ao/imitation/oracle") {  // the teacher–student: TrainCli.ImitationClonesTheOracleIntoAPpoCheckpoint
+      EXPECT_EQ(c.train.algorithm, "imitation");
+      EXPECT_EQ(c.ao.dm.normalisation, "stroke");
       continue;
     }
     EXPECT_EQ(c.train.algorithm, "ppo");
@@ -303,8 +310,9 @@ TEST(TrainPresets, MandatoryKeysExist) {
   for (const char* key : {"train.total_steps", "train.threads", "train.learner_threads", "train.envs", "eval.episodes", "env.preset", "env.stack",
                           "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One entry per member: env 3, plant 8, offpolicy 27, network 6, ppo 18, regulariser 1, sapps 5, caps 4, lipsnet 6, train 7, eval 3.
-  EXPECT_EQ(keys.size(), 88u);
+  // One entry per member: env 3, plant 8, offpolicy 27, network 6, ppo 18, regulariser 1, sapps 5, caps 4, lipsnet 6,
+  // imitation 8, train 7, eval 3.
+  EXPECT_EQ(keys.size(), 96u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

@@ -88,6 +88,41 @@ TEST(TrainCli, EvalOnOtherTestScreens) {
   EXPECT_EQ(refused.last.value("key", ""), "network.hidden") << refused.out;
 }
 
+// Teacher–student (train.algorithm = imitation): behaviour cloning then DAgger rounds, one record per
+// round over growing data, repeatable, saved as a PPO checkpoint that `sapps eval` reads and a PPO run
+// continues from (--init-from); it needs the AO oracle and no regulariser.
+TEST(TrainCli, ImitationClonesTheOracleIntoAPpoCheckpoint) {
+  const std::string tiny = " --config ao/imitation/oracle --set train.envs=4 --set network.hidden=16 --set eval.episodes=2"
+                           " --set imitation.clone_steps=200 --set imitation.rounds=2 --set imitation.round_steps=200"
+                           " --set imitation.epochs=2 --set train.steps_per_epoch=200 --set train.total_steps=600 --seed 2";
+  const std::string a = fresh_dir("imitation_a"), b = fresh_dir("imitation_b");
+  const auto ra = run_cli("train" + tiny + " --out " + a);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  ASSERT_EQ(run_cli("train" + tiny + " --out " + b).code, 0);
+  const auto rec = records(a);
+  ASSERT_EQ(rec.size(), 3u);  // behaviour cloning, then two DAgger rounds
+  for (size_t r = 0; r < rec.size(); ++r) {
+    EXPECT_EQ(rec[r]["dataset"], 200 * int(r + 1)) << r;
+    EXPECT_GT(rec[r]["label_variance"].get<double>(), 0) << r;
+    EXPECT_TRUE(rec[r]["test_coupling_mean"].is_number()) << r;
+  }
+  EXPECT_EQ(records(b), rec);
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 2");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["coupling_mean"].get<double>(), rec.back()["test_coupling_mean"].get<double>());
+  const std::string ft = fresh_dir("imitation_finetune");
+  const auto fine = run_cli("train --config ao/imitation/sapps --set train.envs=4 --set ppo.steps_per_collect=40"
+                            " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
+                            " --set network.hidden=16 --set eval.episodes=2 --set train.total_steps=80 --seed 2 --init-from " +
+                            a + "/checkpoint.pt --out " + ft);
+  ASSERT_EQ(fine.code, 0) << fine.out;
+  EXPECT_DOUBLE_EQ(records(ft).front()["test_coupling_mean"].get<double>(), rec.back()["test_coupling_mean"].get<double>())
+      << "epoch 0 of the fine-tuning tests the cloned actor";
+  const auto sapps = run_cli("train" + tiny + " --set regulariser.kind=sapps --out " + fresh_dir("imitation_bad"));
+  EXPECT_EQ(sapps.code, 2) << sapps.out;
+  EXPECT_EQ(sapps.last.value("key", ""), "regulariser.kind");
+}
+
 TEST(TrainCli, KilledThenResumedEndsAsUninterrupted) {
   const std::string whole = fresh_dir("whole"), killed = fresh_dir("killed");
   const std::string args = kTiny + " --set train.total_steps=800 --seed 4";

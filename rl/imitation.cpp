@@ -1,0 +1,144 @@
+// Teacher–student training, top to bottom: collect (teacher or student acting, teacher labelling),
+// aggregate, fit the actor's mean to the labels, test, record, checkpoint; repeat.
+#include "rl/imitation.hpp"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "rl/epoch_log.hpp"
+#include "rl/networks.hpp"
+#include "rl/torch_util.hpp"
+
+namespace sapps {
+
+namespace {
+
+class MeanPolicy : public PolicyView {
+ public:
+  explicit MeanPolicy(ActorCritic& m) : model_(m) {}
+  void mean_actions(const std::vector<double>& states, int n, std::vector<double>& actions) override {
+    c10::InferenceMode guard;
+    const int64_t sd = int64_t(states.size()) / n;
+    const torch::Tensor mu = model_->mean(float_tensor(states, n, sd)).to(torch::kFloat64).contiguous();
+    actions.assign(mu.data_ptr<double>(), mu.data_ptr<double>() + mu.numel());
+  }
+
+ private:
+  ActorCritic& model_;
+};
+
+}  // namespace
+
+TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, VectorEnv& envs, const TeacherLabel& teacher,
+                             const Evaluator& evaluate, const EpochSink& on_epoch,
+                             const std::function<void(int64_t, int64_t, double)>& progress) {
+  use_blas_threads(1);
+  torch::manual_seed(run.seed);  // the student's initial networks
+  const int N = envs.size(), S = envs.observation_space().size(), A = envs.action_space().size();
+  ActorCritic model = make_ppo_model(run, S, A);
+  // The student is the actor's mean: its trunk and mean layer (the critic and log σ are PPO's later).
+  std::vector<torch::Tensor> params = model->actor->parameters();
+  for (const auto& p : model->mu->parameters()) params.push_back(p);
+  torch::optim::Adam adam(params, torch::optim::AdamOptions(im.lr));
+  MeanPolicy student(model);
+  Rng rng(run.seed, 0x1317);  // which action runs, minibatch order
+
+  std::vector<float> states, labels;  // the aggregated data, row-major
+  std::vector<double> obs, mu, label(static_cast<size_t>(A)), act(static_cast<size_t>(N) * A);
+  std::vector<Info> infos;
+  VectorStep vs;
+  envs.reset(run.seed, obs, infos);
+  const auto& low = envs.action_space().low;
+  const auto& high = envs.action_space().high;
+  int64_t steps = 0;
+  TrainSummary summary;
+  EpochLog log;
+  std::vector<double> episode_return(static_cast<size_t>(N), 0.0);
+  const std::string ckpt = run.out_dir.empty() ? "" : run.out_dir + "/checkpoint.pt";
+  const int64_t total = im.clone_steps + int64_t(im.rounds) * im.round_steps;
+
+  // One collection of `n_steps` env steps; the teacher acts with probability `share`.
+  auto collect = [&](int64_t n_steps, double share) {
+    for (int64_t t = 0; t < (n_steps + N - 1) / N; ++t) {
+      if (share < 1) student.mean_actions(obs, N, mu);
+      for (int i = 0; i < N; ++i) {
+        teacher(envs, i, label);
+        states.insert(states.end(), obs.begin() + int64_t(i) * S, obs.begin() + int64_t(i + 1) * S);
+        labels.insert(labels.end(), label.begin(), label.end());
+        const bool teacher_acts = share >= 1 || rng.uniform() < share;
+        for (int j = 0; j < A; ++j)
+          act[size_t(i) * A + j] = std::clamp(teacher_acts ? label[size_t(j)] : mu[size_t(i) * A + j], low[j], high[j]);
+      }
+      envs.step(act, vs);
+      for (int i = 0; i < N; ++i) {
+        episode_return[size_t(i)] += vs.rewards[size_t(i)];
+        if (vs.terminated[size_t(i)] || vs.truncated[size_t(i)]) log.episode_ended(episode_return[size_t(i)]), episode_return[size_t(i)] = 0;
+      }
+      obs = vs.obs;
+      steps += N;
+      if (progress) progress(steps, total, log.steps_per_s(steps));
+    }
+  };
+
+  // Epochs of minibatch MSE between μ(s) and the labels over all data so far; the last epoch's mean loss.
+  auto fit = [&]() {
+    const int64_t n = int64_t(labels.size()) / A;
+    std::vector<int64_t> order(static_cast<size_t>(n));
+    double last = 0;
+    for (int e = 0; e < im.epochs; ++e) {
+      std::iota(order.begin(), order.end(), 0);
+      for (int64_t i = n - 1; i > 0; --i) std::swap(order[size_t(i)], order[size_t(rng.next_u64() % uint64_t(i + 1))]);
+      double sum = 0;
+      int64_t batches = 0;
+      for (int64_t b = 0; b < n; b += im.batch_size) {
+        const int64_t m = std::min<int64_t>(im.batch_size, n - b);
+        torch::Tensor x = torch::empty({m, S}), y = torch::empty({m, A});
+        float* px = x.data_ptr<float>();
+        float* py = y.data_ptr<float>();
+        for (int64_t r = 0; r < m; ++r) {
+          const int64_t k = order[size_t(b + r)];
+          std::copy_n(states.data() + k * S, S, px + r * S);
+          std::copy_n(labels.data() + k * A, A, py + r * A);
+        }
+        const torch::Tensor loss = torch::mse_loss(model->mean(x), y);
+        adam.zero_grad();
+        loss.backward();
+        adam.step();
+        sum += loss.item<double>(), ++batches;
+      }
+      last = batches ? sum / double(batches) : 0;
+    }
+    return last;
+  };
+
+  for (int round = 0; round <= im.rounds; ++round) {
+    collect(round == 0 ? im.clone_steps : im.round_steps, round == 0 ? 1.0 : std::pow(im.teacher_share, round));
+    const double loss = fit();
+    nlohmann::json rec = log.begin(round, steps);
+    rec["loss_bc"] = loss;
+    rec["dataset"] = int64_t(labels.size()) / A;
+    // The labels' variance per action value: the loss a student that ignored its observations would have.
+    double m1 = 0, m2 = 0;
+    for (float v : labels) m1 += v, m2 += double(v) * v;
+    m1 /= double(labels.size()), m2 /= double(labels.size());
+    rec["label_variance"] = m2 - m1 * m1;
+    if (evaluate) {
+      summary.last_eval = evaluate(student);
+      EpochLog::add_test(rec, summary.last_eval);
+    }
+    log.finish(rec, steps);
+    if (!ckpt.empty()) save_as_ppo_checkpoint(model, run, S, A, round, steps, ckpt);
+    if (on_epoch) on_epoch(rec);
+  }
+  summary.steps = steps;
+  summary.epochs = im.rounds + 1;
+  summary.wall_s = log.wall_s();
+  summary.steps_per_s = log.steps_per_s(steps);
+  return summary;
+}
+
+}  // namespace sapps
