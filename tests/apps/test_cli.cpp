@@ -116,18 +116,19 @@ TEST(Cli, RenderWritesPngImages) {
   }
 }
 
-TEST(Cli, DemoTrainsAndComparesWithFlatAndShackHartmann) {
-  // The embedded default, shortened to one epoch with a small network so that the test stays fast.
+TEST(Cli, DemoTrainsTheStudentAndComparesWithFlatShackHartmannAndOracle) {
+  // The embedded default, shortened to a few hundred steps with a small network so that the test stays fast.
   const std::string dir = testing::TempDir() + "/sapps_demo_test";
   std::filesystem::remove_all(dir);
   const CliRun r = run("demo --out " + dir +
-                       " --set train.total_steps=3200 --set network.hidden=16 --set eval.episodes=4 --set train.envs=10"
-                       " --set ppo.steps_per_collect=400");
+                       " --set imitation.clone_steps=400 --set imitation.rounds=1 --set imitation.round_steps=400"
+                       " --set train.total_steps=3200 --set network.hidden=16 --set eval.episodes=4 --set train.envs=10");
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_GT(r.last["ppo_sapps"]["coupling_mean"].get<double>(), 0);
-  EXPECT_GE(r.last["ppo_sapps"]["action_fluctuation"].get<double>(), 0);
-  EXPECT_EQ(r.last["ppo_sapps"]["steps"].get<int>(), 3200);
+  EXPECT_GT(r.last["student"]["coupling_mean"].get<double>(), 0);
+  EXPECT_GE(r.last["student"]["action_fluctuation"].get<double>(), 0);
+  EXPECT_EQ(r.last["student"]["steps"].get<int>(), 800);
   EXPECT_GT(r.last["shack-hartmann"]["coupling_mean"].get<double>(), r.last["flat"]["coupling_mean"].get<double>());
+  EXPECT_GT(r.last["oracle"]["coupling_mean"].get<double>(), r.last["flat"]["coupling_mean"].get<double>());
   EXPECT_EQ(run("demo --out " + dir + " --set train.total_steps=-1").code, 2);
   std::filesystem::remove_all(dir);
 }
