@@ -44,6 +44,7 @@ void add_train_commands(CLI::App& app) {
     int episodes = 0;
     long long seed = 0;
     std::vector<std::string> sets;
+    bool per_episode = false;
   };
   auto e = std::make_shared<EvalOptions>();
   auto* ev = app.add_subcommand("eval", "deterministic test episodes of a checkpoint, beside the flat mirror");
@@ -51,11 +52,14 @@ void add_train_commands(CLI::App& app) {
   ev->add_option("--episodes", e->episodes, "test episodes (0: the config's eval.episodes)")->capture_default_str();
   ev->add_option("--seed", e->seed, "the run's seed (the test screens are seeded from it)")->capture_default_str();
   ev->add_option("--set", e->sets,
-                 "change a test condition: an eval.* or atmosphere.* key, e.g. --set eval.seed_offset=1000000007 "
+                 "change a test condition: an eval.*, atmosphere.* or pass.* key, e.g. --set eval.seed_offset=1000000007 "
                  "--set atmosphere.screens=per_env for screens the run never saw (repeatable)");
+  ev->add_flag("--per-episode", e->per_episode,
+               "each episode's coupling, beside flat mirror, Shack-Hartmann and oracle on the same screens (and a "
+               "pass's windows: test episode i flies window i mod pass.windows)");
   ev->callback([e] {
     if (e->episodes < 0) throw ConfigError("--episodes", "must be >= 0");
-    print_json(evaluate_checkpoint(e->checkpoint, e->episodes, uint64_t(e->seed), config_dir(), e->sets));
+    print_json(evaluate_checkpoint(e->checkpoint, e->episodes, uint64_t(e->seed), config_dir(), e->sets, e->per_episode));
   });
 }
 

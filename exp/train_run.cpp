@@ -46,6 +46,7 @@ EvalResult summarise(const std::vector<std::vector<double>>& actions, const std:
     coupling += coupling_sums[e];
     steps += lengths[e];
     r.return_mean += returns[e] / double(returns.size());
+    if (has_coupling) r.episode_couplings.push_back(lengths[e] > 0 ? coupling_sums[e] / lengths[e] : 0.0);
   }
   r.coupling_mean = steps > 0 && has_coupling ? coupling / steps : std::numeric_limits<double>::quiet_NaN();
   r.action_fluctuation = action_fluctuation(actions, A);
@@ -508,12 +509,13 @@ TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& 
 }
 
 nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
-                                   const std::string& config_dir, const std::vector<std::string>& overrides) {
+                                   const std::string& config_dir, const std::vector<std::string>& overrides,
+                                   bool per_episode) {
   // The checkpoint fixes the networks and the env's spaces; the test conditions may change.
   for (const std::string& o : overrides) {
     const std::string key = config_detail::split_assignment(o, " (in --set '" + o + "')").first;
-    if (!key.starts_with("eval.") && !key.starts_with("atmosphere."))
-      throw ConfigError(key, "sapps eval changes only eval.* and atmosphere.* keys (the checkpoint fixes the "
+    if (!key.starts_with("eval.") && !key.starts_with("atmosphere.") && !key.starts_with("pass."))
+      throw ConfigError(key, "sapps eval changes only eval.*, atmosphere.* and pass.* keys (the checkpoint fixes the "
                              "networks and the env's spaces)");
   }
   const TrainConfig c = checkpoint_config(checkpoint, config_dir, overrides);
@@ -530,7 +532,24 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   }
   const EvalResult r = evaluate_policy(c, seed, *policy, episodes, &made);
   nlohmann::json j = eval_json(r);
-  if (task_config(c.env.kind).is_ao()) j["flat_coupling_mean"] = eval_json(evaluate_controller(c, seed, "flat", episodes))["coupling_mean"];
+  if (task_config(c.env.kind).is_ao()) {
+    const EvalResult flat = evaluate_controller(c, seed, "flat", episodes);
+    j["flat_coupling_mean"] = eval_json(flat)["coupling_mean"];
+    if (per_episode) {
+      // Every episode's coupling, the policy's beside the classical controllers' on the same screens.
+      j["coupling_per_episode"] = r.episode_couplings;
+      j["baselines"]["flat"] = flat.episode_couplings;
+      for (const char* name : {"shack-hartmann", "oracle"})
+        j["baselines"][name] = evaluate_controller(c, seed, name, episodes).episode_couplings;
+      const AoSystem system(c.ao);
+      if (system.leo_pass()) {  // test env i's first episode flies window i mod pass.windows
+        for (int w = 0; w < c.ao.pass.windows; ++w) {
+          const AoSystem::PassWindow pw = system.pass_window(w);
+          j["pass_windows"].push_back({{"window", w}, {"time", pw.time}, {"elevation", pw.elevation * 180 / M_PI}});
+        }
+      }
+    }
+  }
   j["seed"] = seed;
   j["overrides"] = overrides;
   return j;

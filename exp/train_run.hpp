@@ -51,11 +51,14 @@ TrainConfig checkpoint_config(const std::string& checkpoint, const std::string& 
 
 // `sapps eval`: loads the checkpoint and the config stored in it, and evaluates (episodes > 0
 // overrides eval.episodes). `overrides` ("section.key=value") may change the test conditions, the
-// eval.* and atmosphere.* keys (other test screens: eval.seed_offset, atmosphere.screens; another
-// wind or r0); any other key is a ConfigError naming it. The JSON has the test metrics and the
+// eval.*, atmosphere.* and pass.* keys (other test screens: eval.seed_offset, atmosphere.screens;
+// another wind or r0; a LEO pass); any other key is a ConfigError naming it. The JSON has the test metrics and the
 // flat-mirror figures beside them, and the overrides.
+// per_episode: each episode's coupling too, beside the flat mirror's, Shack–Hartmann's and the
+// oracle's on the same screens, and a pass's windows (a coupling-against-elevation curve).
 nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, uint64_t seed,
-                                   const std::string& config_dir, const std::vector<std::string>& overrides = {});
+                                   const std::string& config_dir, const std::vector<std::string>& overrides = {},
+                                   bool per_episode = false);
 
 nlohmann::json eval_json(const EvalResult& r);
 

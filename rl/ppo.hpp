@@ -64,6 +64,7 @@ struct EvalResult {
   double action_fluctuation = 0;   // mean ‖a_t − a_{t−1}‖ of the executed (clipped) actions
   double smoothness_sm = 0;        // FFT measure Sm of the executed actions, mean over action dimensions
   int episodes = 0;
+  std::vector<double> episode_couplings;  // each episode's mean coupling (test env i = episode i)
 };
 using Evaluator = std::function<EvalResult(PolicyView&)>;
 

@@ -110,6 +110,18 @@ TEST(TrainCli, ImitationClonesTheOracleIntoAPpoCheckpoint) {
   const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 2");
   ASSERT_EQ(ev.code, 0) << ev.out;
   EXPECT_DOUBLE_EQ(ev.last["coupling_mean"].get<double>(), rec.back()["test_coupling_mean"].get<double>());
+  // Flown through a pass, episode by episode beside the classical controllers (tools/pass_curve.py).
+  const auto pass = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 2 --episodes 6 --per-episode"
+                            " --set atmosphere.mode=pass --set atmosphere.layers=3 --set pass.windows=3");
+  ASSERT_EQ(pass.code, 0) << pass.out;
+  ASSERT_EQ(pass.last["coupling_per_episode"].size(), 6u);
+  double sum = 0;
+  for (const auto& v : pass.last["coupling_per_episode"]) sum += v.get<double>();
+  EXPECT_NEAR(sum / 6, pass.last["coupling_mean"].get<double>(), 1e-12);  // equal-length episodes
+  for (const char* name : {"flat", "shack-hartmann", "oracle"}) EXPECT_EQ(pass.last["baselines"][name].size(), 6u) << name;
+  ASSERT_EQ(pass.last["pass_windows"].size(), 3u);
+  EXPECT_NEAR(pass.last["pass_windows"][1]["elevation"].get<double>(), 90.0, 1e-9);  // the middle window is overhead
+  EXPECT_EQ(run_cli("eval --checkpoint " + a + "/checkpoint.pt --set dm.stroke=1").code, 2);
   const std::string ft = fresh_dir("imitation_finetune");
   const auto fine = run_cli("train --config ao/imitation/sapps --set train.envs=4 --set ppo.steps_per_collect=40"
                             " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
