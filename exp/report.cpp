@@ -241,6 +241,7 @@ MeanStd mean_std(const std::vector<double>& v) {
 
 // PPO+SAPPS, LipsNet-G, ...; off-policy runs: SAC, TD3+SAPPS, ...
 std::string method_label(const std::string& kind, const std::string& algorithm) {
+  if (algorithm == "imitation") return "student (BC + DAgger)";  // the oracle's detector-only student
   std::string base;
   for (char ch : algorithm) base += char(std::toupper(static_cast<unsigned char>(ch)));
   if (kind == "none") return base;
