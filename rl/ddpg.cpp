@@ -11,21 +11,14 @@ namespace sapps {
 
 namespace {
 
-class Ddpg : public OffPolicyAgent {
+class Ddpg : public OffPolicyAgent, private DeterministicActorParts {
  public:
   Ddpg(const OffPolicyRun& run, int N, int S, int A, const Box& action_space, Rng& rng)
-      : run_(run),
-        rng_(rng),
-        A_(A),
-        bounds_(action_space),
-        actor_(S, A, run.offpolicy, bounds_),
-        actor_target_(S, A, run.offpolicy, bounds_),
+      : DeterministicActorParts(run, S, A, action_space, rng),
         q_(S, A, run.offpolicy),
         q_target_(S, A, run.offpolicy),
-        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
         q_opt_(q_->parameters(), torch::optim::AdamOptions(run.offpolicy.critic_lr)),
         ou_(size_t(N) * A, 0.0) {
-    hard_update(*actor_target_, *actor_);
     hard_update(*q_target_, *q_);
   }
 
@@ -86,13 +79,8 @@ class Ddpg : public OffPolicyAgent {
   }
 
  private:
-  const OffPolicyRun& run_;
-  Rng& rng_;
-  int A_;
-  ActionBounds bounds_;
-  DeterministicActor actor_, actor_target_;
   QNetwork q_, q_target_;
-  torch::optim::Adam actor_opt_, q_opt_;
+  torch::optim::Adam q_opt_;
   std::vector<double> ou_;  // OU state per env and action dimension
 };
 

@@ -120,6 +120,28 @@ void deterministic_actor_step(const OffPolicyRun& run, Rng& rng, const Batch& b,
                               torch::optim::Adam& opt, LossLog& log);
 
 // An algorithm as the loop sees it. mean_actions (PolicyView) is the deterministic policy.
+// What DDPG and TD3 share: the run, its random stream, the action size and bounds, a deterministic
+// actor, its target (a copy at the start) and the actor's Adam. An agent derives from it and builds its
+// Q networks after it (the networks' random initialisation follows that order).
+struct DeterministicActorParts {
+  DeterministicActorParts(const OffPolicyRun& run, int S, int A, const Box& action_space, Rng& rng)
+      : run_(run),
+        rng_(rng),
+        A_(A),
+        bounds_(action_space),
+        actor_(S, A, run.offpolicy, bounds_),
+        actor_target_(S, A, run.offpolicy, bounds_),
+        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)) {
+    hard_update(*actor_target_, *actor_);
+  }
+  const OffPolicyRun& run_;
+  Rng& rng_;
+  int A_;
+  ActionBounds bounds_;
+  DeterministicActor actor_, actor_target_;
+  torch::optim::Adam actor_opt_;
+};
+
 class OffPolicyAgent : public PolicyView {
  public:
   // Exploration actions for n states (within the action bounds).

@@ -11,22 +11,15 @@ namespace sapps {
 
 namespace {
 
-class Td3 : public OffPolicyAgent {
+class Td3 : public OffPolicyAgent, private DeterministicActorParts {
  public:
   Td3(const OffPolicyRun& run, int S, int A, const Box& action_space, Rng& rng)
-      : run_(run),
-        rng_(rng),
-        A_(A),
-        bounds_(action_space),
-        actor_(S, A, run.offpolicy, bounds_),
-        actor_target_(S, A, run.offpolicy, bounds_),
+      : DeterministicActorParts(run, S, A, action_space, rng),
         q1_(S, A, run.offpolicy),
         q2_(S, A, run.offpolicy),
         q1_target_(S, A, run.offpolicy),
         q2_target_(S, A, run.offpolicy),
-        actor_opt_(actor_->parameters(), torch::optim::AdamOptions(run.offpolicy.actor_lr)),
         q_opt_(parameters_of(*q1_, *q2_), torch::optim::AdamOptions(run.offpolicy.critic_lr)) {
-    hard_update(*actor_target_, *actor_);
     hard_update(*q1_target_, *q1_);
     hard_update(*q2_target_, *q2_);
   }
@@ -81,13 +74,8 @@ class Td3 : public OffPolicyAgent {
   }
 
  private:
-  const OffPolicyRun& run_;
-  Rng& rng_;
-  int A_;
-  ActionBounds bounds_;
-  DeterministicActor actor_, actor_target_;
   QNetwork q1_, q2_, q1_target_, q2_target_;
-  torch::optim::Adam actor_opt_, q_opt_;
+  torch::optim::Adam q_opt_;
   int64_t updates_ = 0;
 };
 
