@@ -210,6 +210,8 @@ const std::map<std::string, std::string> kNotInATable = {
     {"ao/imitation/oracle", "the teacher–student of issue 15, beyond the thesis"},
     {"ao/imitation/ppo", "its PPO fine-tuning (v50's values, a linear action)"}, {"ao/imitation/sapps", "fine-tuning"},
     {"ao/imitation/caps", "fine-tuning"}, {"ao/imitation/lipsnet_g", "fine-tuning"}, {"ao/imitation/lipsnet_l", "fine-tuning"},
+    {"ao/pass/student", "a LEO pass (issue 15), beyond the thesis"}, {"ao/pass/ppo", "a LEO pass"}, {"ao/pass/sapps", "a LEO pass"},
+    {"ao/pass/caps", "a LEO pass"}, {"ao/pass/lipsnet_g", "a LEO pass"}, {"ao/pass/lipsnet_l", "a LEO pass"},
     {"toy/reach/ppo", "the toy task that shows how a task is added (envs/toy/), not the thesis's"}, {"toy/reach", "env-only"},
     {"offpolicy/halfcheetah/ddpg", "the older SAC/DDPG/TD3 code (R§8), no thesis table"},
     {"offpolicy/halfcheetah/sac", "R§8"}, {"offpolicy/halfcheetah/sac_sapps", "R§8"},

@@ -45,6 +45,8 @@ TEST(TrainPresets, ListIsEveryCaseTimesEveryRegulariser) {
   expected.push_back("toy/reach/ppo");  // the toy task (envs/toy/)
   expected.push_back("ao/imitation/oracle");  // the teacher–student of issue 15 and its fine-tuning experiment
   for (const char* name : {"caps", "lipsnet_g", "lipsnet_l", "ppo", "sapps"}) expected.push_back(std::string("ao/imitation/") + name);
+  expected.push_back("ao/pass/student");  // a LEO pass (issue 15)
+  for (const char* name : {"caps", "lipsnet_g", "lipsnet_l", "ppo", "sapps"}) expected.push_back(std::string("ao/pass/") + name);
   std::sort(expected.begin(), expected.end());
   EXPECT_EQ(train_config_presets(kConfigDir), expected);  // not the env presets configs/mujoco/<task>.toml
   // The top-level files are AO env presets, not training presets.
@@ -69,7 +71,8 @@ TEST(TrainPresets, EveryPresetLoadsAndValidates) {
       EXPECT_EQ(c.regulariser.kind, bar == std::string::npos ? "none" : file.substr(bar + 1));
       continue;
     }
-    if (name == "ao/imitation/oracle") {  // the teacher–student: TrainCli.ImitationClonesTheOracleIntoAPpoCheckpoint
+    if (c.train.algorithm == "imitation") {  // the teacher–student: TrainCli.ImitationClonesTheOracleIntoAPpoCheckpoint
+      EXPECT_TRUE(name == "ao/imitation/oracle" || name == "ao/pass/student") << name;
       EXPECT_EQ(c.train.algorithm, "imitation");
       EXPECT_EQ(c.ao.dm.normalisation, "stroke");
       continue;
