@@ -541,10 +541,10 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
       j["baselines"]["flat"] = flat.episode_couplings;
       for (const char* name : {"shack-hartmann", "oracle"})
         j["baselines"][name] = evaluate_controller(c, seed, name, episodes).episode_couplings;
-      const AoSystem system(c.ao);
-      if (system.leo_pass()) {  // test env i's first episode flies window i mod pass.windows
+      const auto& system = made.ao_system();  // the test envs' own (no second AoSystem)
+      if (system->leo_pass()) {  // test env i's first episode flies window i mod pass.windows
         for (int w = 0; w < c.ao.pass.windows; ++w) {
-          const AoSystem::PassWindow pw = system.pass_window(w);
+          const AoSystem::PassWindow pw = system->pass_window(w);
           j["pass_windows"].push_back({{"window", w}, {"time", pw.time}, {"elevation", pw.elevation * 180 / M_PI}});
         }
       }

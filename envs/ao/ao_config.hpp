@@ -135,4 +135,10 @@ struct AoConfig {
   } spgd;
 };
 
+// Whether the atmosphere is more than the reference's one frozen layer: several layers, a wind
+// profile or a pass (optics/layered_atmosphere.hpp) — the one rule the checks and AoSystem share.
+inline bool layered_atmosphere(const AoConfig::Atmosphere& a) {
+  return a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass";
+}
+
 }  // namespace sapps

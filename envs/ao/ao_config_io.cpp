@@ -187,7 +187,7 @@ void validate_ao_config(const AoConfig& config) {
 
   // Cross-key checks: only what the physics or the arithmetic really needs.
   const auto& a = config.atmosphere;
-  const bool layered = a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass";
+  const bool layered = layered_atmosphere(a);
   if (layered && a.enabled && a.mode != "dynamic" && a.mode != "pass")
     throw ConfigError(a.layers > 1 ? "atmosphere.layers" : "atmosphere.wind_profile",
                       "several layers or a wind profile need atmosphere.mode = dynamic or pass (a frozen screen has one)");

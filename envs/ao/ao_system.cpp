@@ -139,7 +139,7 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
                                                               config_.atmosphere.static_oversampling);
 
   const auto& a = config_.atmosphere;
-  if (a.enabled && (a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass")) {
+  if (a.enabled && layered_atmosphere(a)) {
     const HufnagelValley hv{a.hv_ground, a.hv_wind_rms};
     const BuftonWind wind{a.bufton_ground, a.bufton_peak, a.bufton_peak_altitude, a.bufton_peak_width};
     layers_ = profile_layers(a.layers, hv, wind);
