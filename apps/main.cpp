@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}});
     return cli::kExitBadInput;
+  } catch (const MalformedFileError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    cli::print_json({{"error", e.what()}, {"offset", e.offset()}});
+    return cli::kExitBadInput;
   } catch (const FileError& e) {
     std::cerr << "error: " << e.what() << "\n";
     cli::print_json({{"error", e.what()}});

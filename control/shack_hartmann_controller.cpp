@@ -39,7 +39,7 @@ ShackHartmannController::ShackHartmannController(const AoSystem& system, uint64_
   (float64_ ? d_.phase.resize(packed_) : f_.phase.resize(packed_));
 }
 
-void ShackHartmannController::reset(AoEnv&) { std::fill(commands_.begin(), commands_.end(), 0.0); }
+void ShackHartmannController::restart() { std::fill(commands_.begin(), commands_.end(), 0.0); }
 
 template <class Real>
 void ShackHartmannController::iterate_with(Phases<Real>& p, int iterations) {
@@ -74,13 +74,18 @@ void ShackHartmannController::iterate_with(Phases<Real>& p, int iterations) {
   }
 }
 
-void ShackHartmannController::iterate(AoEnv& env, int iterations) {
+void ShackHartmannController::iterate(const AoEnv& env, int iterations) {
   env.screen_phase(screen_);
   if (float64_) {
     iterate_with(d_, iterations);
   } else {
     iterate_with(f_, iterations);
   }
+}
+
+const std::vector<double>& ShackHartmannController::next_commands(const AoEnv& env) {
+  iterate(env, system_.config().shack_hartmann.iterations);
+  return commands_;
 }
 
 void ShackHartmannController::step(AoEnv& env, Transition& out) {

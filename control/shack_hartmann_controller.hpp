@@ -15,10 +15,14 @@ class ShackHartmannController : public AoController {
  public:
   ShackHartmannController(const AoSystem& system, uint64_t seed);
   std::string name() const override { return "shack-hartmann"; }
-  void reset(AoEnv& env) override;
+  void reset(AoEnv&) override { restart(); }
+  void restart();  // the integrator's commands back to zero (a new episode)
   void step(AoEnv& env, Transition& out) override;
   void converge(AoEnv& env, int iterations, Transition& out) override;
   const std::vector<double>& commands() const { return commands_; }
+  // The loop's next commands from the env's atmosphere now (its `iterations` iterations), without
+  // stepping the env: what step() would set the mirror to (a teacher's label, exp/imitation_teachers).
+  const std::vector<double>& next_commands(const AoEnv& env);
 
  private:
   // The sensor's phase (arrays of Real) and the update; float for the per-lenslet optics (its float32
@@ -30,7 +34,7 @@ class ShackHartmannController : public AoController {
   };
   template <class Real>
   void iterate_with(Phases<Real>& p, int iterations);
-  void iterate(AoEnv& env, int iterations);
+  void iterate(const AoEnv& env, int iterations);
   const AoSystem& system_;
   Rng noise_;
   int num_modes_, num_slopes_, packed_;

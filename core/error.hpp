@@ -1,5 +1,6 @@
 #pragma once
 // Errors that say what went wrong and where: a config key, an action index, a file offset.
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -33,6 +34,17 @@ class InputError : public Error {
 class FileError : public Error {
  public:
   using Error::Error;
+};
+
+// A file is malformed at a known byte: the CLI prints the offset beside the message.
+class MalformedFileError : public FileError {
+ public:
+  MalformedFileError(const std::string& path, uint64_t offset, const std::string& what)
+      : FileError(path + ": byte " + std::to_string(offset) + ": " + what), offset_(offset) {}
+  uint64_t offset() const { return offset_; }
+
+ private:
+  uint64_t offset_;
 };
 
 }  // namespace sapps

@@ -129,8 +129,10 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(offpolicy, sac_log_std_max, closed(-20, 20), "", "sac: upper bound of log σ"),
 
     // [imitation]
-    KEY(imitation, teacher, {}, "oracle", "oracle: the least-squares mirror of the true phase, asked for through the action space (the student sees only the detector)"),
-    KEY(imitation, clone_steps, closed(1, 1e10), "", "env steps (all envs) of teacher rollouts before the first fit (behaviour cloning)"),
+    KEY(imitation, teacher, {}, "oracle|shack_hartmann", "who labels the states (the student sees only the detector): oracle, the least-squares mirror of the true phase; shack_hartmann, the integrator's next command from its own wavefront sensor (shack_hartmann.* keys); both asked for through the action space"),
+    KEY(imitation, dataset, {}, "", "a recorded teacher dataset (docs/teacher-dataset.md) whose rows round 0 fits before the teacher's own rollouts; empty: none"),
+    KEY(imitation, record, {}, "", "write every state and label of the run to this teacher dataset file when it ends (atomically); empty: don't"),
+    KEY(imitation, clone_steps, closed(0, 1e10), "", "env steps (all envs) of teacher rollouts before the first fit (behaviour cloning); 0 with imitation.dataset: clone from the file alone"),
     KEY(imitation, rounds, closed(0, 1000), "", "DAgger rounds after behaviour cloning: the student acts, the teacher labels"),
     KEY(imitation, round_steps, closed(1, 1e10), "", "env steps per DAgger round"),
     KEY(imitation, teacher_share, closed(0, 1), "", "round r executes the teacher's action with probability teacher_share^r, the student's mean otherwise"),
@@ -321,6 +323,8 @@ void validate_train_config(const TrainConfig& c) {
     throw ConfigError("offpolicy.exploration_noise", "ou is for ddpg only, got train.algorithm = " + c.train.algorithm);
   if (c.offpolicy.sac_log_std_min >= c.offpolicy.sac_log_std_max)
     throw ConfigError("offpolicy.sac_log_std_min", "must be < offpolicy.sac_log_std_max");
+  if (c.imitation.clone_steps == 0 && c.imitation.dataset.empty())
+    throw ConfigError("imitation.clone_steps", "0 leaves round 0 nothing to fit: give imitation.dataset or clone_steps > 0");
   if (c.train.algorithm == "imitation" && (!task.is_ao() || c.regulariser.kind != "none"))
     throw ConfigError(task.is_ao() ? "regulariser.kind" : "train.algorithm",
                       "imitation learns from the AO oracle (env.kind = ao) with regulariser.kind = none; fine-tune with PPO "

@@ -21,6 +21,7 @@
 #include "envs/ao/ao_env.hpp"
 #include "envs/ao/frame_stack.hpp"
 #include "exp/config_diff.hpp"
+#include "exp/imitation_teachers.hpp"
 #include "exp/run_folder.hpp"
 #include "exp/task_config.hpp"
 #include "exp/train_config_io.hpp"
@@ -394,6 +395,11 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     }
   }
 
+  // A recorded teacher dataset is read and checked (rl/teacher_dataset.hpp) before anything is made.
+  const TeacherDataset offline = c.train.algorithm == "imitation" && !c.imitation.dataset.empty()
+                                     ? read_teacher_dataset(c.imitation.dataset)
+                                     : TeacherDataset{};
+
   // ---- the folder: made, held by this process alone, and removed again if the run is refused ----
   const bool created = create_output_folder(out_dir, "--out");
   const RunFolderLock lock(out_dir);  // before the guard: a refused second run must not touch the first's files
@@ -463,12 +469,12 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
   if (c.train.algorithm == "ppo") {
     s = train_ppo(run, envs, evaluate, sink, show);
   } else if (c.train.algorithm == "imitation") {
-    // The teacher sees what the student cannot: each env's true phase (control/oracle_controller).
-    OracleController oracle(*made.ao_system(), true);
-    const TeacherLabel label = [&](VectorEnv& v, int i, std::vector<double>& action) {
-      action = oracle.action_for(dynamic_cast<const AoEnv&>(dynamic_cast<FrameStack&>(v.env(i)).inner()));
-    };
-    s = train_imitation(run, c.imitation, envs, label, evaluate, sink, show);
+    // The teacher sees what the student cannot: the true phase, a wavefront sensor.
+    const std::unique_ptr<Teacher> teacher = make_ao_teacher(c.imitation.teacher, *made.ao_system(), envs.size(), seed);
+    TeacherDataset recorded;
+    s = train_imitation(run, c.imitation, envs, *teacher, offline, evaluate, sink, show,
+                        c.imitation.record.empty() ? nullptr : &recorded);
+    if (!c.imitation.record.empty()) write_teacher_dataset(c.imitation.record, recorded);
   } else {
     OffPolicyRun off = make_offpolicy_run(c, seed);
     off.out_dir = out_dir;

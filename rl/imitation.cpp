@@ -33,12 +33,25 @@ class MeanPolicy : public PolicyView {
 
 }  // namespace
 
-TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, VectorEnv& envs, const TeacherLabel& teacher,
-                             const Evaluator& evaluate, const EpochSink& on_epoch,
-                             const std::function<void(int64_t, int64_t, double)>& progress) {
+// The offline rows must be states of this env's layout and actions of its action space.
+void check_offline(const TeacherDataset& d, const PpoRun& run, int S, int A, const std::string& path) {
+  auto mismatch = [&](uint64_t at, const std::string& what, int file, int env) {
+    throw MalformedFileError(path, at, what + " " + std::to_string(file) + ", the run's env has " + std::to_string(env) +
+                                         " (the dataset was recorded with another env or env.stack)");
+  };
+  if (d.state_dim != S) mismatch(32, "state_dim", d.state_dim, S);
+  if (d.action_dim != A) mismatch(36, "action_dim", d.action_dim, A);
+  if (d.stack != run.stack) mismatch(40, "stack", d.stack, run.stack);
+  if (run.stack > 0 && d.obs_dim != run.frame_obs_dim) mismatch(44, "obs_dim", d.obs_dim, run.frame_obs_dim);
+}
+
+TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, VectorEnv& envs, Teacher& teacher,
+                             const TeacherDataset& offline, const Evaluator& evaluate, const EpochSink& on_epoch,
+                             const std::function<void(int64_t, int64_t, double)>& progress, TeacherDataset* recorded) {
   use_blas_threads(1);
   torch::manual_seed(run.seed);  // the student's initial networks
   const int N = envs.size(), S = envs.observation_space().size(), A = envs.action_space().size();
+  if (offline.rows() > 0) check_offline(offline, run, S, A, im.dataset);
   ActorCritic model = make_ppo_model(run, S, A);
   // The student is the actor's mean: its trunk and mean layer (the critic and log σ are PPO's later).
   std::vector<torch::Tensor> params = model->actor->parameters();
@@ -47,7 +60,7 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
   MeanPolicy student(model);
   Rng rng(run.seed, 0x1317);  // which action runs, minibatch order
 
-  std::vector<float> states, labels;  // the aggregated data, row-major
+  std::vector<float> states = offline.states, labels = offline.labels;  // the aggregated data, row-major
   std::vector<double> obs, mu, label(static_cast<size_t>(A)), act(static_cast<size_t>(N) * A);
   std::vector<Info> infos;
   VectorStep vs;
@@ -66,7 +79,7 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
     for (int64_t t = 0; t < (n_steps + N - 1) / N; ++t) {
       if (share < 1) student.mean_actions(obs, N, mu);
       for (int i = 0; i < N; ++i) {
-        teacher(envs, i, label);
+        teacher.label(envs, i, label);
         states.insert(states.end(), obs.begin() + int64_t(i) * S, obs.begin() + int64_t(i + 1) * S);
         labels.insert(labels.end(), label.begin(), label.end());
         const bool teacher_acts = share >= 1 || rng.uniform() < share;
@@ -76,7 +89,10 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
       envs.step(act, vs);
       for (int i = 0; i < N; ++i) {
         episode_return[size_t(i)] += vs.rewards[size_t(i)];
-        if (vs.terminated[size_t(i)] || vs.truncated[size_t(i)]) log.episode_ended(episode_return[size_t(i)]), episode_return[size_t(i)] = 0;
+        if (vs.terminated[size_t(i)] || vs.truncated[size_t(i)]) {
+          log.episode_ended(episode_return[size_t(i)]), episode_return[size_t(i)] = 0;
+          teacher.episode_ended(i);
+        }
       }
       obs = vs.obs;
       steps += N;
@@ -133,6 +149,13 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
     log.finish(rec, steps);
     if (!ckpt.empty()) save_as_ppo_checkpoint(model, run, S, A, round, steps, ckpt);
     if (on_epoch) on_epoch(rec);
+  }
+  if (recorded) {
+    recorded->teacher = offline.rows() > 0 && offline.teacher != teacher.name() ? offline.teacher + "+" + teacher.name()
+                                                                             : teacher.name();
+    recorded->state_dim = S, recorded->action_dim = A, recorded->stack = run.stack;
+    recorded->obs_dim = run.stack > 0 ? run.frame_obs_dim : S;
+    recorded->states = std::move(states), recorded->labels = std::move(labels);
   }
   summary.steps = steps;
   summary.epochs = im.rounds + 1;

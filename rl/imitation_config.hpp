@@ -9,7 +9,9 @@
 namespace sapps {
 
 struct ImitationConfig {
-  std::string teacher = "oracle";    // oracle: the least-squares projection of the true phase, heard through the action space
+  std::string teacher = "oracle";    // oracle | shack_hartmann (exp/imitation_teachers.hpp)
+  std::string dataset;               // a recorded teacher dataset (rl/teacher_dataset.hpp) fitted in round 0; empty: none
+  std::string record;                // write all the data (states, labels) to this dataset file at the end; empty: don't
   int64_t clone_steps = 20'000;      // env steps (all envs) of teacher rollouts before the first fit
   int rounds = 4;                    // DAgger rounds after behaviour cloning
   int64_t round_steps = 20'000;      // env steps per round, labelled by the teacher

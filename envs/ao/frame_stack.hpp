@@ -19,6 +19,7 @@ class FrameStack : public Env {
   void step(const std::vector<double>& action, Transition& out) override;
   Env& inner() { return *inner_; }
   int stack() const { return stack_; }
+  void current_state(std::vector<double>& out) const { assemble(out); }  // what the last reset or step returned
 
  private:
   void assemble(std::vector<double>& out) const;

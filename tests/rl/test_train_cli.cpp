@@ -135,6 +135,65 @@ TEST(TrainCli, ImitationClonesTheOracleIntoAPpoCheckpoint) {
   EXPECT_EQ(sapps.last.value("key", ""), "regulariser.kind");
 }
 
+// A teacher dataset (rl/teacher_dataset.hpp): a run records all its data; another clones from the
+// file alone or continues with DAgger rounds of its own; a damaged or foreign file is refused before
+// anything is made, with the byte of the defect.
+TEST(TrainCli, ImitationRecordsATeacherDatasetAndClonesFromIt) {
+  const std::string tiny = " --config ao/imitation/oracle --set train.envs=4 --set network.hidden=16 --set eval.episodes=2"
+                           " --set imitation.epochs=2 --set imitation.round_steps=200 --seed 3";
+  const std::string a = fresh_dir("dataset_a"), file = fresh_dir("dataset_file") + ".sds";
+  const auto ra = run_cli("train" + tiny + " --set imitation.clone_steps=200 --set imitation.rounds=1 --set imitation.record=" +
+                          file + " --out " + a);
+  ASSERT_EQ(ra.code, 0) << ra.out;
+  ASSERT_TRUE(fs::is_regular_file(file));
+  ASSERT_EQ(records(a).back()["dataset"], 400);
+  // From the file alone: round 0 fits its 400 rows and nothing else.
+  const std::string b = fresh_dir("dataset_b");
+  const std::string from_file = tiny + " --set imitation.dataset=" + file + " --set imitation.clone_steps=0";
+  const auto rb = run_cli("train" + from_file + " --set imitation.rounds=0 --out " + b);
+  ASSERT_EQ(rb.code, 0) << rb.out;
+  ASSERT_EQ(records(b).size(), 1u);
+  EXPECT_EQ(records(b)[0]["dataset"], 400);
+  EXPECT_EQ(records(b)[0]["steps"], 0);
+  EXPECT_TRUE(records(b)[0]["test_coupling_mean"].is_number());
+  // The file, then a DAgger round of this run's own.
+  const std::string c = fresh_dir("dataset_c");
+  ASSERT_EQ(run_cli("train" + from_file + " --set imitation.rounds=1 --out " + c).code, 0);
+  EXPECT_EQ(records(c).back()["dataset"], 600);
+
+  std::string bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  auto refused = [&](const std::string& damaged, const std::string& extra) {
+    const std::string bad = fresh_dir("dataset_bad") + ".sds", out = fresh_dir("dataset_refused");
+    std::ofstream(bad, std::ios::binary) << damaged;
+    const auto r = run_cli("train" + tiny + " --set imitation.dataset=" + bad + " --set imitation.clone_steps=0" + extra +
+                           " --out " + out);
+    EXPECT_FALSE(fs::exists(out)) << "a refused run leaves no folder";
+    return r;
+  };
+  std::string flipped = bytes;
+  flipped[200] ^= 1;
+  const auto corrupt = refused(flipped, "");
+  EXPECT_EQ(corrupt.code, 2) << corrupt.out;
+  EXPECT_EQ(corrupt.last.value("offset", -1), int64_t(bytes.size() - 4)) << corrupt.out;  // the checksum
+  const auto cut = refused(bytes.substr(0, 100), "");
+  EXPECT_EQ(cut.code, 2) << cut.out;
+  EXPECT_EQ(cut.last.value("offset", -1), 100) << cut.out;
+  // Recorded with 7 frames, read by a run that stacks 3: the state width at byte 32 disagrees.
+  const auto foreign = refused(bytes, " --set env.stack=3");
+  EXPECT_EQ(foreign.code, 2) << foreign.out;
+  EXPECT_EQ(foreign.last.value("offset", -1), 32) << foreign.out;
+  const auto missing = run_cli("train" + tiny + " --set imitation.dataset=/nonexistent.sds --out " + fresh_dir("dataset_missing"));
+  EXPECT_EQ(missing.code, 2) << missing.out;
+  const auto nothing = run_cli("train" + tiny + " --set imitation.clone_steps=0 --out " + fresh_dir("dataset_nothing"));
+  EXPECT_EQ(nothing.code, 2) << nothing.out;
+  EXPECT_EQ(nothing.last.value("key", ""), "imitation.clone_steps");
+  fs::remove(file);
+}
+
 TEST(TrainCli, KilledThenResumedEndsAsUninterrupted) {
   const std::string whole = fresh_dir("whole"), killed = fresh_dir("killed");
   const std::string args = kTiny + " --set train.total_steps=800 --seed 4";
