@@ -20,6 +20,18 @@ LayeredAtmosphere<Real>::LayeredAtmosphere(const InfiniteScreenModel& model, con
   if (!(r0 > 0)) throw InputError("r0 must be > 0");
   for (size_t i = 0; i < fractions_.size(); ++i)
     screens_.push_back(std::make_unique<InfiniteScreen<Real>>(model, generator, 1.0, interpolation));
+  rotations_.resize(fractions_.size());
+}
+
+template <class Real>
+void LayeredAtmosphere<Real>::set_directions(const std::vector<double>& directions) {
+  if (directions.size() != screens_.size())
+    throw InputError(std::to_string(directions.size()) + " wind directions for " + std::to_string(screens_.size()) + " layers");
+  const int n = int(std::lround(std::sqrt(double(phase_.size()))));
+  for (size_t i = 0; i < directions.size(); ++i) {
+    if (!std::isfinite(directions[i])) throw InputError("layer " + std::to_string(i) + "'s wind direction is not finite");
+    if (directions[i] != rotations_[i].angle()) rotations_[i] = directions[i] == 0 ? GridRotation() : GridRotation(n, directions[i]);
+  }
 }
 
 template <class Real>
@@ -47,6 +59,10 @@ const Real* LayeredAtmosphere<Real>::phase() {
   for (size_t i = 0; i < screens_.size(); ++i) {
     const Real w = Real(std::sqrt(fractions_[i]) * scale);
     const Real* p = screens_[i]->phase();
+    if (!rotations_[i].identity()) {
+      rotations_[i].add(p, w, phase_.data());
+      continue;
+    }
     for (size_t k = 0; k < phase_.size(); ++k) phase_[k] += w * p[k];
   }
   return phase_.data();

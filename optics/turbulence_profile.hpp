@@ -36,6 +36,7 @@ struct TurbulenceLayer {
   double altitude = 0;  // m, the Cn²-weighted mean altitude of its bin
   double fraction = 1;  // of the whole ∫ Cn² dh; the layers' fractions sum to 1
   double speed = 0;     // m/s, (∫ Cn² v^(5/3) / ∫ Cn²)^(3/5) over its bin: it keeps the bin's share of f_G
+  double direction = 0; // rad: its flow turned from the reference's, +x → +y (set by the env's config, not the profile)
 };
 
 // The profile (HV, Bufton) integrated along the vertical up to top (m), by composite Simpson on a grid

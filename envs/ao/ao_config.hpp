@@ -32,6 +32,8 @@ struct AoConfig {
     // Beyond the reference's one frozen layer (optics/turbulence_profile.hpp, optics/layered_atmosphere.hpp):
     int layers = 1;                     // frozen-flow layers: octave bins of the Hufnagel–Valley profile below
     std::string wind_profile = "constant";  // constant: every layer at velocity | bufton: each layer its Bufton speed
+    double wind_direction = 0.0;        // deg: the ground layer's flow turned from the reference's (its phase moves to −x), +x → +y
+    double wind_shear = 0.0;            // deg per km of altitude: a layer at h flows along wind_direction + shear·h
     double zenith_angle = 0.0;          // deg, of the line of sight: r0 = atmosphere.r0 · cos(ζ)^(3/5) (mode pass: the pass's)
     double hv_ground = 1.7e-14;         // Hufnagel–Valley A, m^(-2/3) (HV 5/7): the layers' shares of Cn²
     double hv_wind_rms = 21.0;          // Hufnagel–Valley w, m/s (HV 5/7)
@@ -51,6 +53,7 @@ struct AoConfig {
     double max_elevation = 90.0;        // deg, at closest approach
     double min_elevation = 10.0;        // deg, the pass runs while the elevation is above this
     int windows = 25;
+    double track_direction = 0.0;       // deg, as wind_direction: the way the line of sight's sweep moves the layers
   } pass;
 
   struct Dm {
@@ -136,9 +139,9 @@ struct AoConfig {
 };
 
 // Whether the atmosphere is more than the reference's one frozen layer: several layers, a wind
-// profile or a pass (optics/layered_atmosphere.hpp) — the one rule the checks and AoSystem share.
+// profile, a wind direction other than +x or a pass (optics/layered_atmosphere.hpp) — the one rule the checks and AoSystem share.
 inline bool layered_atmosphere(const AoConfig::Atmosphere& a) {
-  return a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass";
+  return a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass" || a.wind_direction != 0 || a.wind_shear != 0;
 }
 
 }  // namespace sapps

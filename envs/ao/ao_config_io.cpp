@@ -39,7 +39,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(atmosphere, r0, greater_than(0), "", "Fried parameter at atmosphere.r0_wavelength, m"),
     KEY(atmosphere, r0_wavelength, closed(1e-7, 2e-5), "", "wavelength at which r0 is quoted, m (r0 scales as λ^(6/5))"),
     KEY(atmosphere, outer_scale, greater_than(0), "", "von Kármán outer scale L0, m"),
-    KEY(atmosphere, velocity, closed(0, 500), "", "wind speed along +x in dynamic mode, m/s"),
+    KEY(atmosphere, velocity, closed(0, 500), "", "wind speed in dynamic mode, m/s (the reference's flow: the phase pattern moves towards −x of the pupil grid; atmosphere.wind_direction turns it)"),
     KEY(atmosphere, time_step, open_closed(0, 1), "", "simulated time per env step Δt, s"),
     KEY(atmosphere, screen_file, {}, "", "initial screen from a .npy file (radians at sim.wavelength, pupil_pixels²); empty = random screen"),
     KEY(atmosphere, shift_interpolation, {}, "spline5|cubic|linear", "sub-pixel shift of the moving screen: spline5 = the reference's quintic B-spline, cubic, linear"),
@@ -47,6 +47,8 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(atmosphere, screens, {}, "per_env|shared", "per_env: env i draws its screens from its own random stream (the reference: independent screens); shared: every env (of one seed) draws the same screens, one turbulence profile for all"),
     KEY(atmosphere, layers, closed(1, 16), "", "frozen-flow layers (dynamic, pass): 1 = the reference's one layer; more = octave bins of the Hufnagel–Valley profile up to 30 km, each its share of Cn², summing to atmosphere.r0"),
     KEY(atmosphere, wind_profile, {}, "constant|bufton", "constant: every layer at atmosphere.velocity; bufton: each layer at its Cn²-weighted Bufton speed (keeps the Greenwood frequency)"),
+    KEY(atmosphere, wind_direction, closed(-360, 360), "", "deg: the ground layer's flow turned from the reference's (0: the phase pattern moves towards −x of the pupil grid) by this angle, from +x towards +y (the grid's rows); not 0: the layered atmosphere (optics/layered_atmosphere.hpp)"),
+    KEY(atmosphere, wind_shear, closed(-180, 180), "", "deg per km of altitude: a layer at altitude h is turned by atmosphere.wind_direction + wind_shear·h (the wind turns with height)"),
     KEY(atmosphere, zenith_angle, closed(0, 89), "", "deg; r0 = atmosphere.r0 · cos(ζ)^(3/5) (atmosphere.r0 is the zenith value); mode pass uses the pass's own"),
     KEY(atmosphere, hv_ground, closed(0, 1e-10), "", "Hufnagel–Valley ground strength A, m^(-2/3) (HV 5/7: 1.7e-14); shapes the layers' shares"),
     KEY(atmosphere, hv_wind_rms, closed(0, 200), "", "Hufnagel–Valley rms wind w, m/s (HV 5/7: 21)"),
@@ -112,6 +114,7 @@ std::vector<ConfigKey<AoConfig>> ao_keys() {
     KEY(pass, max_elevation, open_closed(0, 90), "", "elevation at closest approach, deg"),
     KEY(pass, min_elevation, closed(0, 89), "", "the pass runs above this elevation, deg; < pass.max_elevation"),
     KEY(pass, windows, closed(1, 100000), "", "the pass is cut into this many windows; env i's e-th episode after a seeded reset flies window (i + e) mod windows"),
+    KEY(pass, track_direction, closed(-360, 360), "", "deg, as atmosphere.wind_direction: the way the line of sight's sweep moves the layers across the pupil; each layer's apparent wind is its own wind plus the sweep, as vectors (0 with no wind turn: the speeds add)"),
 
     // [episode]
     KEY(episode, steps, closed(1, 1000000), "", "steps per episode (truncation)"),
@@ -189,8 +192,12 @@ void validate_ao_config(const AoConfig& config) {
   const auto& a = config.atmosphere;
   const bool layered = layered_atmosphere(a);
   if (layered && a.enabled && a.mode != "dynamic" && a.mode != "pass")
-    throw ConfigError(a.layers > 1 ? "atmosphere.layers" : "atmosphere.wind_profile",
-                      "several layers or a wind profile need atmosphere.mode = dynamic or pass (a frozen screen has one)");
+    throw ConfigError(a.layers > 1                    ? "atmosphere.layers"
+                      : a.wind_profile != "constant" ? "atmosphere.wind_profile"
+                      : a.wind_direction != 0        ? "atmosphere.wind_direction"
+                                                     : "atmosphere.wind_shear",
+                      "several layers, a wind profile or a wind direction need atmosphere.mode = dynamic or pass (a frozen "
+                      "screen does not flow)");
   if (layered && a.enabled && !a.screen_file.empty())
     throw ConfigError("atmosphere.screen_file", "a fixed screen replaces the one layer of the reference; it cannot with "
                                                 "atmosphere.layers > 1, a wind profile or a pass");

@@ -114,7 +114,10 @@ class AoEnvImpl final : public AoEnv {
       if (a.zenith_angle != 0 && a.mode != "pass") r0_ *= std::pow(std::cos(a.zenith_angle * kDegree), 0.6);
       dynamic_ = a.mode == "dynamic" || a.mode == "pass";
       layered_ = !system_->turbulence_layers().empty();
-      for (const TurbulenceLayer& l : system_->turbulence_layers()) layer_speeds_.push_back(l.speed);
+      for (const TurbulenceLayer& l : system_->turbulence_layers()) {
+        layer_speeds_.push_back(l.speed);
+        layer_directions_.push_back(l.direction);
+      }
       // The screen (about 1 MB of state) is allocated and drawn when first needed (reset or step):
       // building many envs stays cheap, and a seeded reset does not draw twice.
     }
@@ -228,6 +231,7 @@ class AoEnvImpl final : public AoEnv {
       for (const TurbulenceLayer& l : system_->turbulence_layers()) fractions.push_back(l.fraction);
       layered_atm_ = std::make_unique<LayeredAtmosphere<Real>>(system_->infinite_screens(), system_->static_screens(),
                                                                fractions, current_r0(), interpolation());
+      layered_atm_->set_directions(layer_directions_);
       layer_distances_.assign(fractions.size(), 0.0);
     }
     return *layered_atm_;
@@ -238,7 +242,11 @@ class AoEnvImpl final : public AoEnv {
   void enter_pass_window() {
     window_ = system_->pass_window(index_ + episodes_since_seed_);
     layer_speeds_ = window_.layer_speeds;
-    if (layered_atm_) layered_atm_->set_r0(current_r0());
+    layer_directions_ = window_.layer_directions;
+    if (layered_atm_) {
+      layered_atm_->set_r0(current_r0());
+      layered_atm_->set_directions(layer_directions_);
+    }
   }
 
   double current_r0() const {
@@ -302,6 +310,7 @@ class AoEnvImpl final : public AoEnv {
   mutable std::unique_ptr<LayeredAtmosphere<Real>> layered_atm_;
   mutable std::vector<double> layer_distances_;
   std::vector<double> layer_speeds_;  // m/s per layer (the pass window's, in a pass)
+  std::vector<double> layer_directions_;  // rad from +x per layer (likewise)
   int episodes_since_seed_ = 0;
   AoSystem::PassWindow window_;
 };

@@ -145,6 +145,8 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
     layers_ = profile_layers(a.layers, hv, wind);
     if (a.wind_profile == "constant")
       for (TurbulenceLayer& l : layers_) l.speed = a.velocity;
+    constexpr double kDeg = 3.14159265358979323846 / 180;
+    for (TurbulenceLayer& l : layers_) l.direction = (a.wind_direction + a.wind_shear * l.altitude / 1000) * kDeg;
   }
   if (a.enabled && a.mode == "pass") {
     constexpr double kDeg = 3.14159265358979323846 / 180;
@@ -165,9 +167,21 @@ AoSystem::PassWindow AoSystem::pass_window(int w) const {
   out.elevation = pass_->elevation(out.time);
   out.zenith_angle = pass_->zenith_angle(out.time);
   const double slew = pass_->slew_rate(out.time), s = std::sin(out.elevation);
-  // The line of sight crosses a layer at altitude h at range h / sin ε and sweeps it at ω h / sin ε,
-  // taken along the layer's wind (the larger of the two ways they can add).
-  for (const TurbulenceLayer& l : layers_) out.layer_speeds.push_back(l.speed + slew * l.altitude / s);
+  // The line of sight crosses a layer at altitude h at range h / sin ε and sweeps it at ω h / sin ε
+  // along pass.track_direction; the layer's apparent wind is its own wind plus that sweep, as vectors.
+  const double track = config_.pass.track_direction * 3.14159265358979323846 / 180;
+  for (const TurbulenceLayer& l : layers_) {
+    const double sweep = slew * l.altitude / s;
+    if (l.direction == track) {  // along each other: the speeds add (exactly, with no round trip through x and y)
+      out.layer_speeds.push_back(l.speed + sweep);
+      out.layer_directions.push_back(l.direction);
+      continue;
+    }
+    const double vx = l.speed * std::cos(l.direction) + sweep * std::cos(track);
+    const double vy = l.speed * std::sin(l.direction) + sweep * std::sin(track);
+    out.layer_speeds.push_back(std::hypot(vx, vy));
+    out.layer_directions.push_back(std::atan2(vy, vx));
+  }
   return out;
 }
 

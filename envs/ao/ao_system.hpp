@@ -65,6 +65,7 @@ class AoSystem {
   struct PassWindow {
     double time = 0, elevation = 0, zenith_angle = 0;
     std::vector<double> layer_speeds;
+    std::vector<double> layer_directions;  // rad, each layer's apparent wind turned from the reference's flow
   };
   PassWindow pass_window(int w) const;
   // The extrusion model of frozen-flow screens; built on first use (thread-safe).

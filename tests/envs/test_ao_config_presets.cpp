@@ -166,9 +166,9 @@ TEST(ConfigPresets, RequiredKeysExist) {
   for (const char* key : {"atmosphere.enabled", "atmosphere.mode", "atmosphere.r0", "atmosphere.velocity",
                           "atmosphere.screen_file", "sim.precision", "shack_hartmann.photon_noise"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One registry entry per member of AoConfig: sim 6, atmosphere 21, dm 12, action 2, fiber 8, detector 7,
-  // observation 2, reward 8, pass 4, episode 2, shack_hartmann 10, spgd 3.
-  EXPECT_EQ(keys.size(), 85u);
+  // One registry entry per member of AoConfig: sim 6, atmosphere 23, dm 12, action 2, fiber 8, detector 7,
+  // observation 2, reward 8, pass 5, episode 2, shack_hartmann 10, spgd 3.
+  EXPECT_EQ(keys.size(), 88u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

@@ -101,6 +101,52 @@ TEST(AoEnvPass, EpisodesFlyTheWindowsOfThePass) {
   EXPECT_LT(system->pass_window(0).elevation, 0.5);
 }
 
+// Wind directions: each layer turned by atmosphere.wind_direction + wind_shear·h; in a pass the
+// line of sight's sweep (along pass.track_direction) and the layer's own wind add as vectors.
+TEST(AoEnvPass, TurnedWindsAndTheSweepAddAsVectors) {
+  constexpr double kDeg = std::numbers::pi / 180;
+  const std::vector<std::string> pass = {"sim.precision=float32", "atmosphere.mode=pass", "atmosphere.layers=3", "pass.windows=5"};
+  auto along = make_system(pass);
+  std::vector<std::string> turned = pass;
+  turned.push_back("atmosphere.wind_direction=90");
+  turned.push_back("atmosphere.wind_shear=2");
+  auto system = make_system(turned);
+  for (const TurbulenceLayer& l : along->turbulence_layers()) EXPECT_EQ(l.direction, 0.0);
+  for (int w = 0; w < 5; ++w) {
+    const auto wa = along->pass_window(w), wt = system->pass_window(w);
+    ASSERT_EQ(wt.layer_directions.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+      const TurbulenceLayer& l = system->turbulence_layers()[i];
+      EXPECT_NEAR(l.direction, (90 + 2 * l.altitude / 1000) * kDeg, 1e-12);
+      EXPECT_EQ(wa.layer_directions[i], 0.0);  // unturned: the speeds simply add
+      const double sweep = wa.layer_speeds[i] - l.speed;
+      EXPECT_GT(sweep, 0);
+      const double vx = l.speed * std::cos(l.direction) + sweep, vy = l.speed * std::sin(l.direction);
+      EXPECT_NEAR(wt.layer_speeds[i], std::hypot(vx, vy), 1e-9 * wa.layer_speeds[i]) << w << " " << i;
+      EXPECT_NEAR(wt.layer_directions[i], std::atan2(vy, vx), 1e-12) << w << " " << i;
+    }
+  }
+  // The env flies it (the turned layers are drawn and moved), and a frozen screen cannot be turned.
+  auto env = AoEnv::create(system, 1, 4);
+  std::vector<double> obs;
+  Info info;
+  env->reset(4, obs, info);
+  Transition t;
+  env->step(std::vector<double>(env->action_space().size(), 0.0), t);
+  EXPECT_GT(t.info.get("coupling"), 0.0);
+  try {
+    load_ao_config("thesis", {"atmosphere.mode=quasi_static", "atmosphere.wind_direction=30"}, SAPPS_CONFIG_DIR);
+    ADD_FAILURE() << "a quasi-static screen took a wind direction";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "atmosphere.wind_direction");
+  }
+  // One turned layer in dynamic mode is the layered atmosphere too.
+  auto one = make_system({"atmosphere.wind_direction=45"});
+  ASSERT_EQ(one->turbulence_layers().size(), 1u);
+  EXPECT_NEAR(one->turbulence_layers()[0].direction, 45 * kDeg, 1e-15);
+  EXPECT_DOUBLE_EQ(one->turbulence_layers()[0].speed, 50.0);
+}
+
 TEST(AoEnvPass, ALowWindowCouplesLessThanTheZenith) {
   auto system = make_system({"sim.precision=float32", "atmosphere.mode=pass", "pass.windows=5"});
   double low = 0, high = 0;

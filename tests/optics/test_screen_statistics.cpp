@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <tuple>
 #include <nlohmann/json.hpp>
 #include <vector>
 
@@ -274,6 +275,110 @@ TEST(LayeredScreenStatistics, ThreeLayersAddUpToOneVonKarmanScreen) {
   const float* after = atmosphere.phase();
   for (int i = 0; i < grid.size(); i += 997) EXPECT_NEAR(after[i], before[i] * std::pow(2.0, 5.0 / 6), 1e-4 * (1 + std::fabs(before[i])));
   EXPECT_THROW(LayeredAtmosphere<float>(model, gen, {0.5, 0.4}, 0.1, ShiftInterpolation::linear), InputError);
+}
+
+// The structure function along x and y over pairs of points both inside the aperture: a rotated
+// layer is exact there, and only there (its grid's corners take the edge's values).
+struct AperturePairs {
+  AperturePairs(const Grid& grid, std::vector<int> lags) : n(grid.n), lags(std::move(lags)), dx(this->lags.size()), dy(this->lags.size()) {
+    inside = circular_aperture(grid, kD);
+  }
+  template <class Real>
+  void add(const Real* p) {
+    for (size_t k = 0; k < lags.size(); ++k) {
+      const int L = lags[k];
+      double sx = 0, sy = 0;
+      int64_t cx = 0, cy = 0;
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          if (inside[y * n + x] == 0) continue;
+          if (x + L < n && inside[y * n + x + L] > 0) {
+            const double d = double(p[y * n + x + L]) - double(p[y * n + x]);
+            sx += d * d, ++cx;
+          }
+          if (y + L < n && inside[(y + L) * n + x] > 0) {
+            const double d = double(p[(y + L) * n + x]) - double(p[y * n + x]);
+            sy += d * d, ++cy;
+          }
+        }
+      dx[k].add(sx / double(cx));
+      dy[k].add(sy / double(cy));
+    }
+  }
+  int n;
+  std::vector<int> lags;
+  std::vector<double> inside;
+  std::vector<Moments> dx, dy;
+};
+
+// Layers blowing along their own directions (each seen turned, optics/grid_rotation.hpp): the sum
+// keeps von Kármán's statistics along x and y over the aperture, and a layer flows the way it is turned.
+TEST(LayeredScreenStatistics, LayersAlongTheirOwnDirectionsStayVonKarmanAndFlowThatWay) {
+  const Grid grid = Grid::symmetric(240, 0.5);
+  const StaticScreenGenerator gen(grid, kL0);
+  const InfiniteScreenModel model(grid, kL0, 0, 0.05);
+  const VonKarman vk(kR0Weak, kL0);
+  ScreenStats stats(grid, {4});
+  const std::vector<int> lags = {4, 16, 32};
+  AperturePairs pairs(grid, lags);
+  LayeredAtmosphere<float> atmosphere(model, gen, {0.7, 0.3}, kR0Weak, ShiftInterpolation::linear);
+  atmosphere.set_directions({30 * M_PI / 180, 120 * M_PI / 180});
+  const double width = grid.n * grid.delta;
+  for (int e = 0; e < 600; ++e) {
+    Rng rng(12, e);
+    atmosphere.reset(rng);
+    atmosphere.advance({2 * width, 2.5 * width}, rng);
+    stats.add(atmosphere.phase());
+    pairs.add(atmosphere.phase());
+  }
+  std::printf("two layers (70 %% at 30°, 30 %% at 120°), 600 envs:\n");
+  EXPECT_LT(std::abs(report("tip/tilt-removed variance", stats.tiptilt_removed, vk.variance_tiptilt_removed(kD))), 0.05);
+  for (size_t k = 0; k < lags.size(); ++k) {
+    const double th = vk.structure_function(lags[k] * grid.delta);
+    char name[64];
+    std::snprintf(name, sizeof name, "D_x(%d px) in the aperture", lags[k]);
+    EXPECT_LT(std::abs(report(name, pairs.dx[k], th)), 0.05) << name;
+    std::snprintf(name, sizeof name, "D_y(%d px) in the aperture", lags[k]);
+    EXPECT_LT(std::abs(report(name, pairs.dy[k], th)), 0.05) << name;
+  }
+  EXPECT_THROW(atmosphere.set_directions({0.1}), InputError);
+
+  // One layer moved by 6 pixels: of all whole-pixel displacements δ, the one that best maps the phase
+  // before onto the phase after (φ_after(r) ≈ φ_before(r − δ)). Unturned, the reference's flow: the
+  // phase moves 6 pixels towards −x. Turned by 30° (from +x towards +y): −6·(cos 30°, sin 30°) ≈ (−5, −3).
+  LayeredAtmosphere<double> one(model, gen, {1.0}, kR0Weak, ShiftInterpolation::linear);
+  const int n = grid.n;
+  Rng rng(5, 1);
+  for (const auto& [degrees, want_dx, want_dy] : std::vector<std::tuple<double, int, int>>{{0, -6, 0}, {30, -5, -3}, {-120, 3, 5}}) {
+    one.set_directions({degrees * M_PI / 180});
+    one.reset(rng);
+    const std::vector<double> before(one.phase(), one.phase() + grid.size());
+    one.advance({6 * grid.delta}, rng);
+    const double* after = one.phase();
+    int best_dx = 99, best_dy = 99;
+    double best = 1e300;
+    for (int dy = -6; dy <= 6; ++dy)
+      for (int dx = -6; dx <= 6; ++dx) {
+        double sum = 0;
+        for (int y = 60; y < n - 60; ++y)
+          for (int x = 60; x < n - 60; ++x) {
+            const double d = after[y * n + x] - before[(y - dy) * n + (x - dx)];
+            sum += d * d;
+          }
+        if (sum < best) best = sum, best_dx = dx, best_dy = dy;
+      }
+    EXPECT_EQ(best_dx, want_dx) << degrees;
+    EXPECT_EQ(best_dy, want_dy) << degrees;
+  }
+  // Turned by a quarter turn the phase moves towards −y exactly: φ_after(x, y) = φ_before(x, y + 4).
+  one.set_directions({M_PI / 2});
+  one.reset(rng);
+  const std::vector<double> start(one.phase(), one.phase() + grid.size());
+  one.advance({4 * grid.delta}, rng);
+  double worst = 0;
+  for (int y = 0; y + 4 < n; ++y)
+    for (int x = 0; x < n; ++x) worst = std::max(worst, std::abs(one.phase()[y * n + x] - start[(y + 4) * n + x]));
+  EXPECT_LT(worst, 1e-9);
 }
 
 TEST(ExtrudedScreenStatistics, ReferenceStencilShortRangeRightLargeScaleDeficient) {
