@@ -91,8 +91,13 @@ TeacherDataset decode_teacher_dataset(const std::string& b, const std::string& p
   if (file_bytes < size)
     throw MalformedFileError(path, file_bytes, std::to_string(size - file_bytes) + " bytes after the end the header states");
   const uint32_t stored = get_u32(b, size - 4);
-  if (crc32c(b.data(), size - 4) != stored)
+  const bool crc_ok = crc32c(b.data(), size - 4) == stored;
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // the fuzzer's mutations must get past it
+  if (!crc_ok)
     throw MalformedFileError(path, size - 4, "checksum mismatch (CRC-32C of bytes 0.." + std::to_string(size - 5) + "): the file is corrupt");
+#else
+  (void)crc_ok;
+#endif
 
   TeacherDataset d;
   const uint64_t rows = get_u64(b, 24);

@@ -22,6 +22,7 @@ targets=(
   "train_config | $config                                                                       | 65536"
   "plant_reply  | envs/plant/plant_env.cpp envs/plant/plant_link.cpp envs/env.cpp                            | 16384"
   "checkpoint   | core/zip_verify.cpp core/atomic_file.cpp                                      | 65536"
+  "teacher_dataset | rl/teacher_dataset.cpp core/crc32c.cpp core/atomic_file.cpp                  | 65536"
 )
 field() { echo "$1" | cut -d'|' -f"$2" | xargs; }
 
