@@ -395,10 +395,19 @@ nlohmann::json run_training(const TrainConfig& c, uint64_t seed, const std::stri
     }
   }
 
-  // A recorded teacher dataset is read and checked (rl/teacher_dataset.hpp) before anything is made.
+  // A recorded teacher dataset is read and checked (rl/teacher_dataset.hpp) before anything is made,
+  // and the place a dataset is to be written must exist: a finished run must not fail at its end.
   const TeacherDataset offline = c.train.algorithm == "imitation" && !c.imitation.dataset.empty()
                                      ? read_teacher_dataset(c.imitation.dataset)
                                      : TeacherDataset{};
+  if (c.train.algorithm == "imitation" && !c.imitation.record.empty()) {
+    const std::filesystem::path target(c.imitation.record);
+    const std::filesystem::path parent = target.has_parent_path() ? target.parent_path() : ".";
+    std::error_code ec;
+    if (!std::filesystem::is_directory(parent, ec))
+      throw ConfigError("imitation.record", "its folder " + parent.string() + " does not exist");
+    if (std::filesystem::is_directory(target, ec)) throw ConfigError("imitation.record", c.imitation.record + " is a folder");
+  }
 
   // ---- the folder: made, held by this process alone, and removed again if the run is refused ----
   const bool created = create_output_folder(out_dir, "--out");

@@ -31,8 +31,6 @@ class MeanPolicy : public PolicyView {
   ActorCritic& model_;
 };
 
-}  // namespace
-
 // The offline rows must be states of this env's layout and actions of its action space.
 void check_offline(const TeacherDataset& d, const PpoRun& run, int S, int A, const std::string& path) {
   auto mismatch = [&](uint64_t at, const std::string& what, int file, int env) {
@@ -44,6 +42,8 @@ void check_offline(const TeacherDataset& d, const PpoRun& run, int S, int A, con
   if (d.stack != run.stack) mismatch(40, "stack", d.stack, run.stack);
   if (run.stack > 0 && d.obs_dim != run.frame_obs_dim) mismatch(44, "obs_dim", d.obs_dim, run.frame_obs_dim);
 }
+
+}  // namespace
 
 TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, VectorEnv& envs, Teacher& teacher,
                              const TeacherDataset& offline, const Evaluator& evaluate, const EpochSink& on_epoch,

@@ -188,6 +188,9 @@ TEST(TrainCli, ImitationRecordsATeacherDatasetAndClonesFromIt) {
   EXPECT_EQ(foreign.last.value("offset", -1), 32) << foreign.out;
   const auto missing = run_cli("train" + tiny + " --set imitation.dataset=/nonexistent.sds --out " + fresh_dir("dataset_missing"));
   EXPECT_EQ(missing.code, 2) << missing.out;
+  const auto nowhere = run_cli("train" + tiny + " --set imitation.record=/nonexistent/d.sds --out " + fresh_dir("dataset_nowhere"));
+  EXPECT_EQ(nowhere.code, 2) << nowhere.out;
+  EXPECT_EQ(nowhere.last.value("key", ""), "imitation.record");
   const auto nothing = run_cli("train" + tiny + " --set imitation.clone_steps=0 --out " + fresh_dir("dataset_nothing"));
   EXPECT_EQ(nothing.code, 2) << nothing.out;
   EXPECT_EQ(nothing.last.value("key", ""), "imitation.clone_steps");
