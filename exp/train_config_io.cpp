@@ -323,11 +323,11 @@ void validate_train_config(const TrainConfig& c) {
     throw ConfigError("offpolicy.exploration_noise", "ou is for ddpg only, got train.algorithm = " + c.train.algorithm);
   if (c.offpolicy.sac_log_std_min >= c.offpolicy.sac_log_std_max)
     throw ConfigError("offpolicy.sac_log_std_min", "must be < offpolicy.sac_log_std_max");
-  if (c.imitation.clone_steps == 0 && c.imitation.dataset.empty())
+  if (c.train.algorithm == "imitation" && c.imitation.clone_steps == 0 && c.imitation.dataset.empty())
     throw ConfigError("imitation.clone_steps", "0 leaves round 0 nothing to fit: give imitation.dataset or clone_steps > 0");
   if (c.train.algorithm == "imitation" && (!task.is_ao() || c.regulariser.kind != "none"))
     throw ConfigError(task.is_ao() ? "regulariser.kind" : "train.algorithm",
-                      "imitation learns from the AO oracle (env.kind = ao) with regulariser.kind = none; fine-tune with PPO "
+                      "imitation learns from an AO teacher (env.kind = ao) with regulariser.kind = none; fine-tune with PPO "
                       "(+SAPPS) from its checkpoint (--init-from)");
   if (c.regulariser.kind.starts_with("lipsnet") && c.network.kind != "ao")
     throw ConfigError("regulariser.kind", "lipsnet_g and lipsnet_l need network.kind = ao (LipsNet sits on its combiner), got " +

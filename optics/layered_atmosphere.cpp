@@ -10,7 +10,7 @@ namespace sapps {
 template <class Real>
 LayeredAtmosphere<Real>::LayeredAtmosphere(const InfiniteScreenModel& model, const StaticScreenGenerator& generator,
                                            std::vector<double> fractions, double r0, ShiftInterpolation interpolation)
-    : fractions_(std::move(fractions)), r0_(r0), phase_(size_t(model.grid().size()), Real(0)) {
+    : fractions_(std::move(fractions)), r0_(r0), n_(model.grid().n), phase_(size_t(model.grid().size()), Real(0)) {
   double sum = 0;
   for (size_t i = 0; i < fractions_.size(); ++i) {
     if (!(fractions_[i] > 0)) throw InputError("layer " + std::to_string(i) + "'s share of Cn² must be > 0");
@@ -27,10 +27,9 @@ template <class Real>
 void LayeredAtmosphere<Real>::set_directions(const std::vector<double>& directions) {
   if (directions.size() != screens_.size())
     throw InputError(std::to_string(directions.size()) + " wind directions for " + std::to_string(screens_.size()) + " layers");
-  const int n = int(std::lround(std::sqrt(double(phase_.size()))));
   for (size_t i = 0; i < directions.size(); ++i) {
     if (!std::isfinite(directions[i])) throw InputError("layer " + std::to_string(i) + "'s wind direction is not finite");
-    if (directions[i] != rotations_[i].angle()) rotations_[i] = directions[i] == 0 ? GridRotation() : GridRotation(n, directions[i]);
+    if (directions[i] != rotations_[i].angle()) rotations_[i] = directions[i] == 0 ? GridRotation() : GridRotation(n_, directions[i]);
   }
 }
 

@@ -39,8 +39,9 @@ class LayeredAtmosphere {
  private:
   std::vector<std::unique_ptr<InfiniteScreen<Real>>> screens_;
   std::vector<double> fractions_;
-  std::vector<GridRotation> rotations_;  // per layer; the identity for +x
+  std::vector<GridRotation> rotations_;  // per layer; the identity when unturned
   double r0_;
+  int n_;  // the pupil grid is n_ × n_
   std::vector<Real> phase_;
 };
 

@@ -139,7 +139,7 @@ struct AoConfig {
 };
 
 // Whether the atmosphere is more than the reference's one frozen layer: several layers, a wind
-// profile, a wind direction other than +x or a pass (optics/layered_atmosphere.hpp) — the one rule the checks and AoSystem share.
+// profile, a turned wind or a pass (optics/layered_atmosphere.hpp) — the one rule the checks and AoSystem share.
 inline bool layered_atmosphere(const AoConfig::Atmosphere& a) {
   return a.layers > 1 || a.wind_profile == "bufton" || a.mode == "pass" || a.wind_direction != 0 || a.wind_shear != 0;
 }

@@ -310,7 +310,7 @@ class AoEnvImpl final : public AoEnv {
   mutable std::unique_ptr<LayeredAtmosphere<Real>> layered_atm_;
   mutable std::vector<double> layer_distances_;
   std::vector<double> layer_speeds_;  // m/s per layer (the pass window's, in a pass)
-  std::vector<double> layer_directions_;  // rad from +x per layer (likewise)
+  std::vector<double> layer_directions_;  // rad per layer, turned from the reference's flow (likewise)
   int episodes_since_seed_ = 0;
   AoSystem::PassWindow window_;
 };

@@ -15,6 +15,10 @@
 #include "optics/zernike.hpp"
 #include "optics/zonal_dm.hpp"
 
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180;  // radians per degree (the config's angles are degrees)
+}  // namespace
+
 namespace sapps {
 
 AoSystem::~AoSystem() = default;
@@ -145,11 +149,9 @@ AoSystem::AoSystem(const AoConfig& config) : config_(config) {
     layers_ = profile_layers(a.layers, hv, wind);
     if (a.wind_profile == "constant")
       for (TurbulenceLayer& l : layers_) l.speed = a.velocity;
-    constexpr double kDeg = 3.14159265358979323846 / 180;
     for (TurbulenceLayer& l : layers_) l.direction = (a.wind_direction + a.wind_shear * l.altitude / 1000) * kDeg;
   }
   if (a.enabled && a.mode == "pass") {
-    constexpr double kDeg = 3.14159265358979323846 / 180;
     LeoPassParams p;
     p.altitude = config_.pass.altitude;
     p.max_elevation = config_.pass.max_elevation * kDeg;
@@ -169,7 +171,7 @@ AoSystem::PassWindow AoSystem::pass_window(int w) const {
   const double slew = pass_->slew_rate(out.time), s = std::sin(out.elevation);
   // The line of sight crosses a layer at altitude h at range h / sin ε and sweeps it at ω h / sin ε
   // along pass.track_direction; the layer's apparent wind is its own wind plus that sweep, as vectors.
-  const double track = config_.pass.track_direction * 3.14159265358979323846 / 180;
+  const double track = config_.pass.track_direction * kDeg;
   for (const TurbulenceLayer& l : layers_) {
     const double sweep = slew * l.altitude / s;
     if (l.direction == track) {  // along each other: the speeds add (exactly, with no round trip through x and y)
