@@ -17,6 +17,9 @@ class OracleTeacher : public Teacher {
   explicit OracleTeacher(const AoSystem& system) : oracle_(system, true) {}
   std::string name() const override { return "oracle"; }
   void label(VectorEnv& envs, int env, std::vector<double>& action) override { action = oracle_.action_for(ao_env(envs, env)); }
+  // After the step the env's screen is the one its action was scored on: the oracle's own timing
+  // (OracleController::step projects after advancing), where label() sees the screen a Δt before.
+  bool can_relabel() const override { return true; }
 
  private:
   OracleController oracle_;  // stateless between calls: one serves every env

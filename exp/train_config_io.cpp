@@ -139,6 +139,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(imitation, epochs, closed(1, 10000), "", "passes over all data so far after each collection"),
     KEY(imitation, batch_size, closed(1, 1'000'000), "", "minibatch of the fit"),
     KEY(imitation, lr, open_closed(0, 1), "", "Adam learning rate of the actor's mean (MSE to the teacher's actions)"),
+    KEY(imitation, label, {}, "state|scored", "state: the teacher's action on the visited state (asked before the step); scored: the oracle asked again after the step, for the atmosphere that state's action was scored on — one atmosphere.time_step later, as the oracle baseline acts (rows whose episode ended keep the first label)"),
 
     // [train]
     KEY(train, algorithm, {}, "ppo|sac|td3|ddpg|imitation", "ppo: the [ppo] section (on-policy, rl/ppo.cpp); sac, td3, ddpg: the [offpolicy] section (rl/offpolicy.hpp); imitation: a detector-only student of a privileged teacher (the [imitation] section, rl/imitation.hpp), saved as a PPO checkpoint"),
@@ -325,6 +326,9 @@ void validate_train_config(const TrainConfig& c) {
     throw ConfigError("offpolicy.sac_log_std_min", "must be < offpolicy.sac_log_std_max");
   if (c.train.algorithm == "imitation" && c.imitation.clone_steps == 0 && c.imitation.dataset.empty())
     throw ConfigError("imitation.clone_steps", "0 leaves round 0 nothing to fit: give imitation.dataset or clone_steps > 0");
+  if (c.train.algorithm == "imitation" && c.imitation.label == "scored" && c.imitation.teacher != "oracle")
+    throw ConfigError("imitation.label", "scored needs the oracle teacher (imitation.teacher = oracle): the " +
+                                             c.imitation.teacher + " teacher labels states, not atmospheres");
   if (c.train.algorithm == "imitation" && (!task.is_ao() || c.regulariser.kind != "none"))
     throw ConfigError(task.is_ao() ? "regulariser.kind" : "train.algorithm",
                       "imitation learns from an AO teacher (env.kind = ao) with regulariser.kind = none; fine-tune with PPO "

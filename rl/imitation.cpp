@@ -73,6 +73,9 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
   std::vector<double> episode_return(static_cast<size_t>(N), 0.0);
   const std::string ckpt = run.out_dir.empty() ? "" : run.out_dir + "/checkpoint.pt";
   const int64_t total = im.clone_steps + int64_t(im.rounds) * im.round_steps;
+  const bool relabel = im.label == "scored";
+  if (relabel && !teacher.can_relabel())
+    throw ConfigError("imitation.label", "the " + teacher.name() + " teacher cannot label the scored atmosphere (oracle only)");
 
   // One collection of `n_steps` env steps; the teacher acts with probability `share`.
   auto collect = [&](int64_t n_steps, double share) {
@@ -87,7 +90,13 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
           act[size_t(i) * A + j] = std::clamp(teacher_acts ? label[size_t(j)] : mu[size_t(i) * A + j], low[j], high[j]);
       }
       envs.step(act, vs);
+      const size_t first_row = labels.size() - size_t(N) * A;
       for (int i = 0; i < N; ++i) {
+        // An ended episode was reset inside the step: its env no longer holds the scored atmosphere.
+        if (relabel && !vs.terminated[size_t(i)] && !vs.truncated[size_t(i)]) {
+          teacher.relabel(envs, i, label);
+          std::copy(label.begin(), label.end(), labels.begin() + int64_t(first_row) + int64_t(i) * A);
+        }
         episode_return[size_t(i)] += vs.rewards[size_t(i)];
         if (vs.terminated[size_t(i)] || vs.truncated[size_t(i)]) {
           log.episode_ended(episode_return[size_t(i)]), episode_return[size_t(i)] = 0;

@@ -21,6 +21,10 @@ class Teacher {
   // The teacher's action for env `env`'s current state, action_dim values into `action`; asked once
   // per env per step, before the step (a teacher with memory advances it here).
   virtual void label(VectorEnv& envs, int env, std::vector<double>& action) = 0;
+  // imitation.label = scored: asked after the step (episode not ended) for the action that would have
+  // been best on the atmosphere the step was scored on; it replaces the label asked before it.
+  virtual bool can_relabel() const { return false; }
+  virtual void relabel(VectorEnv& envs, int env, std::vector<double>& action) { label(envs, env, action); }
   // Env `env`'s episode ended and the env was reset: a teacher with memory starts over.
   virtual void episode_ended(int env) { (void)env; }
 };

@@ -19,6 +19,9 @@ struct ImitationConfig {
   int epochs = 8;                    // passes over the aggregated data after each collection
   int batch_size = 256;
   double lr = 1e-3;                  // Adam learning rate of the actor's mean (MSE to the teacher's action)
+  // state: the teacher's action on the state, asked before the step; scored: asked again after the
+  // step, for the atmosphere the state's action was scored on (Teacher::relabel; the oracle only).
+  std::string label = "state";
 };
 
 }  // namespace sapps

@@ -314,8 +314,8 @@ TEST(TrainPresets, MandatoryKeysExist) {
                           "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
   // One entry per member: env 3, plant 8, offpolicy 27, network 6, ppo 18, regulariser 1, sapps 5, caps 4, lipsnet 6,
-  // imitation 10, train 7, eval 3.
-  EXPECT_EQ(keys.size(), 98u);
+  // imitation 11, train 7, eval 3.
+  EXPECT_EQ(keys.size(), 99u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";

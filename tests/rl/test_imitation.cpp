@@ -10,6 +10,7 @@
 #include "control/controller.hpp"
 #include "control/oracle_controller.hpp"
 #include "control/shack_hartmann_controller.hpp"
+#include "core/error.hpp"
 #include "envs/ao/ao_env.hpp"
 #include "envs/ao/frame_stack.hpp"
 #include "exp/imitation_teachers.hpp"
@@ -39,6 +40,8 @@ class Witness : public Teacher {
     worst_disagreement = std::max(worst_disagreement, largest_difference(independent, action));
   }
   void episode_ended(int env) override { inner_->episode_ended(env); }
+  bool can_relabel() const override { return inner_->can_relabel(); }
+  void relabel(VectorEnv& envs, int env, std::vector<double>& action) override { inner_->relabel(envs, env, action); }
   static double largest_difference(const std::vector<double>& a, const std::vector<double>& b) {
     double d = a.size() == b.size() ? 0.0 : 1e300;
     for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) d = std::max(d, std::abs(a[i] - b[i]));
@@ -100,6 +103,53 @@ TEST(Imitation, EveryStoredLabelIsTheTeachersActionOnTheStateBesideIt) {
         EXPECT_FLOAT_EQ(kept.states[size_t((t + 1) * N + i) * S + (S - A) + j],
                         std::clamp(kept.labels[size_t(t * N + i) * A + j], -1.f, 1.f))
             << t << " " << i << " " << j;
+}
+
+// imitation.label = scored: a row's label is the oracle on the atmosphere its action was scored on,
+// i.e. what the oracle says of the same env one step later (before that step), except where the
+// episode ended and the env was reset; the last rows are what the oracle says of the envs at the end.
+TEST(Imitation, ScoredLabelsAreTheOracleOnTheAtmosphereOfTheStep) {
+  const int N = 3, T = 3 * 24 / N;  // steps per env: three collections of 24 env steps
+  const TrainConfig c = load_train_config(
+      "ao/imitation/oracle",
+      {"train.envs=3", "train.steps_per_epoch=24", "network.hidden=16", "imitation.clone_steps=24", "imitation.rounds=2", "imitation.round_steps=24",
+       "imitation.epochs=1", "imitation.label=scored", "atmosphere.velocity=500"},
+      SAPPS_CONFIG_DIR);
+  const TrainEnvs made(c);
+  VectorEnv envs(made.make_many(N, 5), 1);
+  PpoRun run = make_ppo_run(c, 5);
+  Witness witness(make_ao_teacher("oracle", *made.ao_system(), N, 5), *made.ao_system());
+  TeacherDataset kept;
+  train_imitation(run, c.imitation, envs, witness, TeacherDataset{}, nullptr, nullptr, nullptr, &kept);
+  const int A = envs.action_space().size();
+  ASSERT_EQ(kept.rows(), int64_t(T * N));
+  EXPECT_EQ(witness.states, kept.states);  // the states are still the visited ones
+  int moved = 0;
+  for (int t = 0; t < T; ++t)
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < A; ++j) {
+        const float scored = kept.labels[size_t(t * N + i) * A + j];
+        const float before = witness.labels[size_t(t * N + i) * A + j];
+        if (t + 1 == T) continue;
+        const bool ended = (t + 1) % 20 == 0;
+        EXPECT_EQ(scored, ended ? before : witness.labels[size_t((t + 1) * N + i) * A + j]) << t << " " << i << " " << j;
+        moved += scored != before;
+      }
+  EXPECT_GT(moved, T * N * A / 2);  // at 500 m/s the screen moves 5 cm a step: the labels differ
+  OracleController oracle(*made.ao_system(), true);
+  for (int i = 0; i < N; ++i) {
+    const auto& now = oracle.action_for(dynamic_cast<const AoEnv&>(dynamic_cast<FrameStack&>(envs.env(i)).inner()));
+    for (int j = 0; j < A; ++j) EXPECT_EQ(kept.labels[size_t((T - 1) * N + i) * A + j], float(now[size_t(j)])) << i << " " << j;
+  }
+}
+
+TEST(Imitation, ScoredLabelsNeedTheOracle) {
+  try {
+    load_train_config("ao/imitation/oracle", {"imitation.label=scored", "imitation.teacher=shack_hartmann"}, SAPPS_CONFIG_DIR);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "imitation.label");
+  }
 }
 
 // The Shack–Hartmann teacher is the closed loop's own integrator: on a student's run its labels are
