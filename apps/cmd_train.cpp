@@ -52,7 +52,7 @@ void add_train_commands(CLI::App& app) {
   ev->add_option("--episodes", e->episodes, "test episodes (0: the config's eval.episodes)")->capture_default_str();
   ev->add_option("--seed", e->seed, "the run's seed (the test screens are seeded from it)")->capture_default_str();
   ev->add_option("--set", e->sets,
-                 "change a test condition: an eval.*, atmosphere.* or pass.* key, e.g. --set eval.seed_offset=1000000007 "
+                 "change a test condition: an eval.*, atmosphere.*, pass.* or episode.* key, e.g. --set eval.seed_offset=1000000007 "
                  "--set atmosphere.screens=per_env for screens the run never saw (repeatable)");
   ev->add_flag("--per-episode", e->per_episode,
                "each episode's coupling, beside flat mirror, Shack-Hartmann and oracle on the same screens (and a "

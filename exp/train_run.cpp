@@ -53,6 +53,13 @@ EvalResult summarise(const std::vector<std::vector<double>>& actions, const std:
   r.action_fluctuation = action_fluctuation(actions, A);
   // Sm per action dimension over the episodes, then the mean over dimensions (the reference has no
   // AO Sm; its MuJoCo code used dimension 0 only).
+  // Episodes too short for a frequency axis (fewer than 4 steps: eval --set episode.steps) have no Sm.
+  std::vector<size_t> signal_lengths;
+  for (const auto& e : actions) signal_lengths.push_back(e.size() / size_t(std::max(A, 1)));
+  if (smoothness_cut_length(signal_lengths) / 2 - 1 <= 0) {
+    r.smoothness_sm = std::numeric_limits<double>::quiet_NaN();
+    return r;
+  }
   double sm = 0;
   for (int j = 0; j < A; ++j) {
     std::vector<std::vector<double>> signal(actions.size());
@@ -529,9 +536,9 @@ nlohmann::json evaluate_checkpoint(const std::string& checkpoint, int episodes, 
   // The checkpoint fixes the networks and the env's spaces; the test conditions may change.
   for (const std::string& o : overrides) {
     const std::string key = config_detail::split_assignment(o, " (in --set '" + o + "')").first;
-    if (!key.starts_with("eval.") && !key.starts_with("atmosphere.") && !key.starts_with("pass."))
-      throw ConfigError(key, "sapps eval changes only eval.*, atmosphere.* and pass.* keys (the checkpoint fixes the "
-                             "networks and the env's spaces)");
+    if (!key.starts_with("eval.") && !key.starts_with("atmosphere.") && !key.starts_with("pass.") && !key.starts_with("episode."))
+      throw ConfigError(key, "sapps eval changes only eval.*, atmosphere.*, pass.* and episode.* keys (the checkpoint "
+                             "fixes the networks and the env's spaces)");
   }
   const TrainConfig c = checkpoint_config(checkpoint, config_dir, overrides);
   PpoRun run = make_ppo_run(c, seed);

@@ -83,6 +83,13 @@ TEST(TrainCli, EvalOnOtherTestScreens) {
   EXPECT_EQ(other.last["overrides"].size(), 2u);
   // The same overrides give the same figures.
   EXPECT_EQ(run_cli("eval" + ckpt + " --set eval.seed_offset=1000000007 --set atmosphere.screens=per_env").last, other.last);
+  // Shorter test episodes from the same seeded resets: the mean over their first steps (a profile of
+  // the episode by differences), repeatable.
+  const auto first = run_cli("eval" + ckpt + " --set episode.steps=1");
+  ASSERT_EQ(first.code, 0) << first.out;
+  EXPECT_NE(first.last["coupling_mean"].get<double>(), same.last["coupling_mean"].get<double>());
+  EXPECT_EQ(run_cli("eval" + ckpt + " --set episode.steps=1").last, first.last);
+  EXPECT_TRUE(first.last["sm"].is_null());  // no frequency axis in one step
   const auto refused = run_cli("eval" + ckpt + " --set network.hidden=32");
   EXPECT_EQ(refused.code, 2) << refused.out;
   EXPECT_EQ(refused.last.value("key", ""), "network.hidden") << refused.out;
