@@ -13,8 +13,9 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
+
+from sapps_cli import run_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -23,11 +24,7 @@ def eval_means(sapps, checkpoint, seed, steps, sets):
     cmd = [sapps, "eval", "--checkpoint", checkpoint, "--seed", str(seed), "--per-episode", "--set", f"episode.steps={steps}"]
     for s in sets:
         cmd += ["--set", s]
-    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    last = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr.strip()
-    if done.returncode != 0:
-        sys.exit(f"sapps eval failed ({done.returncode}): {last}")
-    result = json.loads(last)
+    result = run_json(cmd)
     means = {"student": result["coupling_mean"]}
     for name, values in result["baselines"].items():
         means[name] = sum(values) / len(values)

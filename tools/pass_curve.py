@@ -15,8 +15,9 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
+
+from sapps_cli import run_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -37,11 +38,7 @@ def main():
            str(a.windows * a.repeats), "--per-episode"]
     for s in sets:
         cmd += ["--set", s]
-    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    last = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else done.stderr.strip()
-    if done.returncode != 0:
-        sys.exit(f"sapps eval failed ({done.returncode}): {last}")
-    result = json.loads(last)
+    result = run_json(cmd)
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "eval.json"), "w") as f:
         json.dump(result, f, indent=1)
