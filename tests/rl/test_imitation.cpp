@@ -55,21 +55,36 @@ class Witness : public Teacher {
   OracleController oracle_;
 };
 
+// A tiny oracle-taught run (3 envs; cloning and two DAgger rounds of 24 env steps, one epoch each)
+// with the Witness around its teacher; `keys` are added to the preset's.
+struct WitnessedOracleRun {
+  static constexpr int kEnvs = 3;
+  explicit WitnessedOracleRun(std::vector<std::string> keys)
+      : c(config(std::move(keys))), made(c), envs(made.make_many(kEnvs, 5), 1),
+        witness(make_ao_teacher("oracle", *made.ao_system(), kEnvs, 5), *made.ao_system()) {
+    PpoRun run = make_ppo_run(c, 5);
+    train_imitation(run, c.imitation, envs, witness, TeacherDataset{}, nullptr, nullptr, nullptr, &kept);
+  }
+  static TrainConfig config(std::vector<std::string> keys) {
+    keys.insert(keys.begin(), {"train.envs=3", "train.steps_per_epoch=24", "network.hidden=16", "imitation.clone_steps=24",
+                               "imitation.rounds=2", "imitation.round_steps=24", "imitation.epochs=1"});
+    return load_train_config("ao/imitation/oracle", keys, SAPPS_CONFIG_DIR);
+  }
+  TrainConfig c;
+  TrainEnvs made;
+  VectorEnv envs;
+  Witness witness;
+  TeacherDataset kept;
+};
+
 }  // namespace
 
 TEST(Imitation, EveryStoredLabelIsTheTeachersActionOnTheStateBesideIt) {
-  const int N = 3, steps_per_round = 8;  // 8 steps of 3 envs per collection; episodes are 20 steps
-  const TrainConfig c = load_train_config(
-      "ao/imitation/oracle",
-      {"train.envs=3", "train.steps_per_epoch=24", "network.hidden=16", "imitation.clone_steps=24", "imitation.rounds=2", "imitation.round_steps=24",
-       "imitation.epochs=1", "imitation.teacher_share=0.5"},
-      SAPPS_CONFIG_DIR);
-  const TrainEnvs made(c);
-  VectorEnv envs(made.make_many(N, 5), 1);
-  PpoRun run = make_ppo_run(c, 5);
-  Witness witness(make_ao_teacher("oracle", *made.ao_system(), N, 5), *made.ao_system());
-  TeacherDataset kept;
-  train_imitation(run, c.imitation, envs, witness, TeacherDataset{}, nullptr, nullptr, nullptr, &kept);
+  const int N = WitnessedOracleRun::kEnvs, steps_per_round = 8;  // 8 steps of 3 envs per collection; episodes are 20 steps
+  WitnessedOracleRun r({"imitation.teacher_share=0.5"});
+  VectorEnv& envs = r.envs;
+  const Witness& witness = r.witness;
+  const TeacherDataset& kept = r.kept;
 
   const int S = envs.observation_space().size(), A = envs.action_space().size();
   ASSERT_EQ(kept.rows(), int64_t(3 * steps_per_round * N));
@@ -109,18 +124,12 @@ TEST(Imitation, EveryStoredLabelIsTheTeachersActionOnTheStateBesideIt) {
 // i.e. what the oracle says of the same env one step later (before that step), except where the
 // episode ended and the env was reset; the last rows are what the oracle says of the envs at the end.
 TEST(Imitation, ScoredLabelsAreTheOracleOnTheAtmosphereOfTheStep) {
-  const int N = 3, T = 3 * 24 / N;  // steps per env: three collections of 24 env steps
-  const TrainConfig c = load_train_config(
-      "ao/imitation/oracle",
-      {"train.envs=3", "train.steps_per_epoch=24", "network.hidden=16", "imitation.clone_steps=24", "imitation.rounds=2", "imitation.round_steps=24",
-       "imitation.epochs=1", "imitation.label=scored", "atmosphere.velocity=500"},
-      SAPPS_CONFIG_DIR);
-  const TrainEnvs made(c);
-  VectorEnv envs(made.make_many(N, 5), 1);
-  PpoRun run = make_ppo_run(c, 5);
-  Witness witness(make_ao_teacher("oracle", *made.ao_system(), N, 5), *made.ao_system());
-  TeacherDataset kept;
-  train_imitation(run, c.imitation, envs, witness, TeacherDataset{}, nullptr, nullptr, nullptr, &kept);
+  const int N = WitnessedOracleRun::kEnvs, T = 3 * 24 / N;  // steps per env: three collections of 24 env steps
+  WitnessedOracleRun r({"imitation.label=scored", "atmosphere.velocity=500"});
+  VectorEnv& envs = r.envs;
+  const Witness& witness = r.witness;
+  const TeacherDataset& kept = r.kept;
+  const TrainEnvs& made = r.made;
   const int A = envs.action_space().size();
   ASSERT_EQ(kept.rows(), int64_t(T * N));
   EXPECT_EQ(witness.states, kept.states);  // the states are still the visited ones
