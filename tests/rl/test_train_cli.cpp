@@ -89,7 +89,9 @@ TEST(TrainCli, EvalOnOtherTestScreens) {
   ASSERT_EQ(first.code, 0) << first.out;
   EXPECT_NE(first.last["coupling_mean"].get<double>(), same.last["coupling_mean"].get<double>());
   EXPECT_EQ(run_cli("eval" + ckpt + " --set episode.steps=1").last, first.last);
+  ASSERT_TRUE(first.last.contains("sm"));
   EXPECT_TRUE(first.last["sm"].is_null());  // no frequency axis in one step
+  EXPECT_TRUE(same.last["sm"].is_number());
   const auto refused = run_cli("eval" + ckpt + " --set network.hidden=32");
   EXPECT_EQ(refused.code, 2) << refused.out;
   EXPECT_EQ(refused.last.value("key", ""), "network.hidden") << refused.out;
