@@ -169,7 +169,8 @@ void Policy::run(const std::vector<Layer>& layers, const float* x, float* y, siz
 }
 
 Policy::Policy(const PolicyModel& m)
-    : kind_(m.kind), obs_dim_(m.obs_dim), action_dim_(m.action_dim), stack_(m.stack), max_action_(m.max_action) {
+    : kind_(m.kind), obs_dim_(m.obs_dim), action_dim_(m.action_dim), stack_(m.stack), max_action_(m.max_action),
+      mean_offset_(m.mean_offset) {
   validate_policy(m, "Policy");
   obs_offset_ = aligned(m.obs_offset);
   obs_scale_ = aligned(m.obs_scale);
@@ -360,8 +361,10 @@ void Policy::act(const double* obs, double* action) {
   }
   const float* features = features_.data();
   forward(mean_layer_, features, mean_.data());
+  // last_action: the newest action frame, which prepare() set to the last act()'s applied action.
+  const float* offset = mean_offset_ == MeanOffset::last_action ? s + size_t(stack_) * O + size_t(stack_ - 1) * A : nullptr;
   for (int j = 0; j < A; ++j) {
-    const float mu = max_action_ > 0 ? max_action_ * std::tanh(mean_[j]) : mean_[j];
+    const float mu = (max_action_ > 0 ? max_action_ * std::tanh(mean_[j]) : mean_[j]) + (offset ? offset[j] : 0.0f);
     mean_[j] = mu;
     const float applied = std::clamp(mu, low_[j], high_[j]);
     last_action_[j] = applied;

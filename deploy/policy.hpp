@@ -72,6 +72,7 @@ class Policy {
   PolicyKind kind_;
   int obs_dim_, action_dim_, stack_;
   float max_action_;
+  MeanOffset mean_offset_;
   AlignedVector<float> obs_offset_, obs_scale_, low_, high_;
   std::vector<Layer> trunk_, obs_head_, act_head_, combiner_, k_net_, k_out_;
   // LipsNet: the combiner's weights row-major, each layer's output, W1·W1ᵀ, and F×F work matrices.

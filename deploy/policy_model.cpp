@@ -154,6 +154,9 @@ void validate_policy(const PolicyModel& m, const std::string& name) {
   if (m.lipsnet != LipsNetKind::none && m.lipsnet != LipsNetKind::global && !local)
     bad(name, "unknown LipsNet kind " + std::to_string(uint32_t(m.lipsnet)));
   if (lips && !ao) bad(name, "LipsNet needs an ao policy (it wraps the combiner)");
+  if (m.mean_offset != MeanOffset::none && m.mean_offset != MeanOffset::last_action)
+    bad(name, "unknown mean offset " + std::to_string(uint32_t(m.mean_offset)));
+  if (m.mean_offset == MeanOffset::last_action && !ao) bad(name, "a last-action mean offset needs an ao policy (its state holds the applied actions)");
   if (lips && !(std::isfinite(m.lipsnet_eps) && m.lipsnet_eps > 0)) bad(name, "lipsnet eps must be finite and > 0");
   if (m.lipsnet == LipsNetKind::global && !(std::isfinite(m.lipsnet_k) && m.lipsnet_k > 0))
     bad(name, "lipsnet K must be finite and > 0");
@@ -221,7 +224,10 @@ std::string serialise_policy(const PolicyModel& m) {
   validate_policy(m, "serialise_policy");
   bool any_f16 = false;
   for (const DenseLayer& l : m.layers) any_f16 = any_f16 || l.weight_format == WeightFormat::f16;
-  const uint32_t version = any_f16 ? 3 : m.lipsnet == LipsNetKind::none ? 1 : 2;  // the lowest that holds it
+  const uint32_t version = m.mean_offset != MeanOffset::none ? 4  // the lowest that holds it
+                           : any_f16                           ? 3
+                           : m.lipsnet == LipsNetKind::none    ? 1
+                                                               : 2;
   Writer w;
   w.raw(kMagic, 8);
   w.u32(version);
@@ -237,6 +243,7 @@ std::string serialise_policy(const PolicyModel& m) {
   w.u32(uint32_t(m.lipsnet));  // version 1: the three reserved words are zero
   w.f32(m.lipsnet == LipsNetKind::none ? 0.0f : m.lipsnet_eps);
   w.f32(m.lipsnet == LipsNetKind::global ? m.lipsnet_k : 0.0f);
+  if (version >= 4) w.u32(uint32_t(m.mean_offset));
   w.floats(m.obs_offset);
   w.floats(m.obs_scale);
   w.floats(m.action_low);
@@ -304,6 +311,10 @@ PolicyModel parse_policy(const void* data, size_t size, const std::string& name)
     bad(name, "version 1 with nonzero reserved header words");
   if (version == 2 && m.lipsnet == LipsNetKind::none) bad(name, "version 2 without a LipsNet block");
   r.at = kHeaderBytes;
+  if (version >= 4) {
+    m.mean_offset = MeanOffset(r.u32("the mean offset"));
+    if (m.mean_offset == MeanOffset::none) bad(name, "version 4 without a mean offset");
+  }
   m.obs_offset = r.floats(size_t(m.obs_dim), "obs_offset");
   m.obs_scale = r.floats(size_t(m.obs_dim), "obs_scale");
   m.action_low = r.floats(size_t(m.action_dim), "action_low");

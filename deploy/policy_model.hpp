@@ -13,8 +13,9 @@ namespace sapps {
 
 // Version 1: plain actors. Version 2 adds LipsNet's Jacobian-normalised combiner (written only for
 // LipsNet actors, so a plain actor's file is still version 1). Version 3 adds a weight format per
-// layer (float16 weights, written only when a layer has them). Readers take all three.
-inline constexpr uint32_t kPolicyFormatVersion = 3;
+// layer (float16 weights, written only when a layer has them). Version 4 adds a mean offset (written
+// only for an actor with one; it keeps version 3's weight formats). Readers take all four.
+inline constexpr uint32_t kPolicyFormatVersion = 4;
 
 // A policy file is missing, truncated, corrupt, of another version or inconsistent.
 class PolicyFileError : public FileError {
@@ -35,6 +36,9 @@ enum class LipsNetKind : uint32_t { none = 0, global = 1, local = 2 };
 // (half the bytes: the AO actor's 2 MB then fit a 1.25 MB L2), converted to float32 as it is read,
 // float32 sums. Biases stay float32.
 enum class WeightFormat : uint32_t { f32 = 0, f16 = 1 };
+// What is added to μ before the clip. last_action (ao only): the state's newest action frame, the
+// action applied last (network.mean_offset = last_action: an integrator).
+enum class MeanOffset : uint32_t { none = 0, last_action = 1 };
 
 struct DenseLayer {
   LayerGroup group = LayerGroup::trunk;
@@ -51,6 +55,7 @@ struct PolicyModel {
   int action_dim = 0;
   int stack = 0;          // ao: frames of observations and of applied actions in the state; mlp: 0
   float max_action = 0;   // μ = max_action·tanh(mean layer) when > 0, else the mean layer itself
+  MeanOffset mean_offset = MeanOffset::none;  // then μ += the newest action frame
   LipsNetKind lipsnet = LipsNetKind::none;
   float lipsnet_eps = 0;  // ε of the normalisation
   float lipsnet_k = 0;    // global: K

@@ -33,6 +33,7 @@ nlohmann::json export_checkpoint(const std::string& checkpoint, const std::strin
           {"action_dim", m.action_dim},
           {"stack", m.stack},
           {"layers", m.layers.size()},
+          {"mean_offset", m.mean_offset == MeanOffset::last_action ? "last_action" : "none"},
           {"macs", macs},
           {"weights", weights},
           {"weight_bytes", weight_bytes}};

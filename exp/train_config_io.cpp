@@ -54,6 +54,7 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(network, max_action, closed(0, 1e6), "", "ao: mean = max_action·tanh(·), must be > 0; mlp: 0 = unbounded mean"),
     KEY(network, log_std_init, closed(-20, 20), "", "initial state-independent log σ"),
     KEY(network, last_layer_scale, closed(0, 10), "", "the mean layer's weights are multiplied by this after the orthogonal init"),
+    KEY(network, mean_offset, {}, "none|last_action", "ao only: last_action adds the newest action of the state's history to the mean (μ = a_{t-1} + max_action·tanh(·): an integrator, the network learns the correction); none: the mean alone"),
 
     // [ppo]
     KEY(ppo, lr, open_closed(0, 1), "", "Adam learning rate"),
@@ -318,6 +319,9 @@ void validate_train_config(const TrainConfig& c) {
   if (c.network.kind == "ao" && c.network.max_action <= 0)
     throw ConfigError("network.max_action", "must be > 0 with network.kind = ao (mean = max_action·tanh), got " +
                                                 format_number(c.network.max_action));
+  if (c.network.kind != "ao" && c.network.mean_offset != "none")
+    throw ConfigError("network.mean_offset", "last_action needs network.kind = ao (its state holds the action history), got network.kind = " +
+                                                 c.network.kind);
   if (c.train.algorithm != "ppo" && c.regulariser.kind.starts_with("lipsnet"))
     throw ConfigError("regulariser.kind", "sac, td3 and ddpg take none, sapps or caps, got " + toml_quote(c.regulariser.kind));
   if (c.train.algorithm != "ddpg" && c.offpolicy.exploration_noise == "ou" && c.train.algorithm != "ppo")

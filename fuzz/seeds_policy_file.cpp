@@ -1,4 +1,4 @@
-// Writes a few valid policy files (ao, LipsNet-L, mlp actors; float32 and float16 weights) as the
+// Writes a few valid policy files (ao, LipsNet-L, mlp actors; float32 and float16 weights; a mean offset) as the
 // fuzzer's starting corpus.
 #include <cmath>
 #include <string>
@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   write_policy_file(dir + "/lipsnet.sapps", lips);
   store_weights_as_f16(lips);  // version 3: binary16 weight matrices
   write_policy_file(dir + "/lipsnet_f16.sapps", lips);
+  lips.mean_offset = MeanOffset::last_action;  // version 4: the integrator's mean offset
+  write_policy_file(dir + "/lipsnet_f16_integrator.sapps", lips);
   PolicyModel mlp;
   mlp.obs_dim = 2, mlp.action_dim = 1;
   mlp.obs_offset.assign(2, 0), mlp.obs_scale.assign(2, 1), mlp.action_low = {-0.2f}, mlp.action_high = {0.2f};

@@ -111,11 +111,20 @@ ActorCriticImpl::ActorCriticImpl(const NetworkConfig& n, const RegulariserConfig
   // LipsNet-L's initial K: the reference added k_init to the K-net's last bias and then erased it
   // with the orthogonal re-initialisation; here it is applied after it.
   if (actor->k_out) actor->k_out->bias.fill_(lips.k_init);
+  if (n.mean_offset == "last_action") {
+    if (layout.stack <= 0) throw InputError("network.mean_offset = last_action needs a frame-stacked AO state (env.stack > 0)");
+    if (layout.act_dim != action_dim) throw InputError("network.mean_offset = last_action: the state's actions are not the policy's");
+    last_action_at_ = layout.obs_block() + (layout.stack - 1) * layout.act_dim;  // the frames are oldest first
+  } else if (n.mean_offset != "none") {
+    throw InputError("unknown network.mean_offset '" + n.mean_offset + "' (none | last_action)");
+  }
 }
 
 torch::Tensor ActorCriticImpl::mean(const torch::Tensor& state, torch::Tensor* k) {
   const torch::Tensor m = mu->forward(actor->forward(state, k));
-  return net.max_action > 0 ? net.max_action * torch::tanh(m) : m;
+  const torch::Tensor head = net.max_action > 0 ? net.max_action * torch::tanh(m) : m;
+  if (last_action_at_ < 0) return head;
+  return head + state.narrow(1, last_action_at_, head.size(1));
 }
 
 torch::Tensor ActorCriticImpl::value(const torch::Tensor& state) {

@@ -5,7 +5,8 @@
 // obs head and an action head (Linear-ReLU-Linear-ReLU, width H each) are concatenated (2H) and a
 // combiner (three Linear-ReLU layers of width ⌊2H/3⌋) gives the features. MLP (R§4.3): two
 // Linear-activation layers of width H. The actor's mean is max_action·tanh(Linear(features)) (or the
-// plain Linear when max_action is 0) with a state-independent log σ; the critic is a separate
+// plain Linear when max_action is 0), plus the state's newest action with network.mean_offset =
+// last_action, with a state-independent log σ; the critic is a separate
 // network of the same shape with V = Linear(features → 1). LipsNet-G/-L (R§3) wrap the actor's
 // combiner: y = tanh(K(x)·f(x)/(‖∂f/∂x‖_F + ε)).
 #include <torch/torch.h>
@@ -73,6 +74,7 @@ struct ActorCriticImpl : torch::nn::Module {
   Trunk actor{nullptr}, critic{nullptr};
   torch::nn::Linear mu{nullptr}, v{nullptr};
   torch::Tensor log_std;
+  int last_action_at_ = -1;  // network.mean_offset = last_action: where a_{t−1} is in the state; −1: no offset
 };
 TORCH_MODULE(ActorCritic);
 

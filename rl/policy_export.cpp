@@ -35,6 +35,7 @@ PolicyModel export_ppo_policy(const std::string& checkpoint, int state_dim, int 
   m.action_dim = action_dim;
   m.stack = run.stack;
   m.max_action = float(run.network.max_action);
+  m.mean_offset = run.network.mean_offset == "last_action" ? MeanOffset::last_action : MeanOffset::none;
   m.obs_offset.assign(size_t(m.obs_dim), 0.0f);  // sapps's PPO reads raw observations
   m.obs_scale.assign(size_t(m.obs_dim), 1.0f);
   m.action_low.assign(low.begin(), low.end());

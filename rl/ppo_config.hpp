@@ -14,6 +14,10 @@ struct NetworkConfig {
   double max_action = 10.0;           // ao: mean = max_action·tanh(·); mlp: unbounded mean when 0
   double log_std_init = -0.5;         // state-independent log σ
   double last_layer_scale = 0.01;     // the mean layer's weights are multiplied by this after orthogonal init
+  // ao only. last_action: μ = a_{t−1} + (the mean above), a_{t−1} the newest action of the state's
+  // history — an integrator, as the Shack–Hartmann loop: the network learns the correction, not the
+  // mirror's whole shape. none: the mean above.
+  std::string mean_offset = "none";
 };
 
 // PPO (R§5.1). Gradient steps per collect = repeat_per_collect × minibatches.

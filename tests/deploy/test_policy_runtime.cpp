@@ -112,7 +112,14 @@ std::vector<double> reference_mean(const PolicyModel& m, const std::vector<doubl
   auto mu = dense(m.layers, LayerGroup::mean, f);
   if (m.max_action > 0)
     for (double& v : mu) v = m.max_action * std::tanh(v);
+  if (m.mean_offset == MeanOffset::last_action)  // the newest action frame (frames oldest first)
+    for (int j = 0; j < m.action_dim; ++j) mu[size_t(j)] += state[size_t(m.stack * m.obs_dim + (m.stack - 1) * m.action_dim + j)];
   return mu;
+}
+
+PolicyModel with_mean_offset(PolicyModel m) {
+  m.mean_offset = MeanOffset::last_action;
+  return m;
 }
 
 TEST(Crc32c, KnownValue) {
@@ -159,8 +166,8 @@ TEST(PolicyFile, BadFilesAreRefusedWithTheReason) {
   b[0] = 'X';
   expect_refused(b, "not a sapps policy file");
   b = good;
-  b[8] = 4;  // version 4
-  expect_refused(b, "format version 4; this sapps reads versions 1 to 3");
+  b[8] = 5;  // version 5
+  expect_refused(b, "format version 5; this sapps reads versions 1 to 4");
   b[8] = 2;  // version 2 is LipsNet's
   expect_refused(resealed(b), "version 2 without a LipsNet block");
   b = good;
@@ -196,16 +203,59 @@ TEST(PolicyFile, InconsistentModelsAreRefusedBeforeWriting) {
   EXPECT_THROW(serialise_policy(m), PolicyFileError);
 }
 
+// A mean offset is version 4 (with float16 layers too) and round-trips; a version-4 file without one,
+// an unknown offset, a version-4 file read as version 3 and an mlp with an offset are refused.
+TEST(PolicyFileMeanOffset, IsVersion4AndRefusedWhereItCannotBe) {
+  PolicyModel half = with_mean_offset(ao_model(5, 3, 4, 37, 1));
+  store_weights_as_f16(half);
+  for (const PolicyModel& m : {with_mean_offset(ao_model(5, 3, 4, 37, 1)), half}) {
+    const std::string bytes = serialise_policy(m);
+    EXPECT_EQ(bytes[8], 4);
+    const PolicyModel back = parse_policy(bytes.data(), bytes.size(), "mem");
+    EXPECT_EQ(back.mean_offset, MeanOffset::last_action);
+    EXPECT_EQ(back.layers[0].weight_format, m.layers[0].weight_format);
+    EXPECT_EQ(serialise_policy(back), bytes);
+  }
+  EXPECT_EQ(serialise_policy(ao_model(5, 3, 4, 37, 1))[8], 1) << "no offset: still version 1";
+  const std::string good = serialise_policy(with_mean_offset(ao_model(5, 3, 4, 37, 1)));
+  std::string b = good;
+  const uint32_t none = 0, unknown = 7;
+  std::memcpy(&b[64], &none, 4);  // the word after the header
+  expect_refused(resealed(b), "version 4 without a mean offset");
+  b = good;
+  std::memcpy(&b[64], &unknown, 4);
+  expect_refused(resealed(b), "unknown mean offset 7");
+  b = good;
+  b[8] = 3;  // the offset word misread as obs_offset[0], everything after it shifted
+  EXPECT_THROW(parse_policy(resealed(b).data(), b.size(), "p"), PolicyFileError);
+  for (size_t n = 0; n < good.size(); n += 61) EXPECT_THROW(parse_policy(good.data(), n, "p"), PolicyFileError) << n;
+  PolicyModel mlp = mlp_model(7, 2, 20, 2);
+  mlp.mean_offset = MeanOffset::last_action;
+  try {
+    serialise_policy(mlp);
+    ADD_FAILURE() << "accepted";
+  } catch (const PolicyFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("a last-action mean offset needs an ao policy"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PolicyRuntime, MatchesThePlainForwardPass) {
-  for (const PolicyModel& m : {ao_model(5, 3, 4, 37, 3), ao_model(25, 9, 7, 80, 4), mlp_model(7, 2, 70, 5)}) {
+  for (const PolicyModel& m : {ao_model(5, 3, 4, 37, 3), ao_model(25, 9, 7, 80, 4), mlp_model(7, 2, 70, 5),
+                               with_mean_offset(ao_model(25, 9, 7, 80, 4))}) {
     Policy p(m);
     Rng rng(9, 0);
     std::vector<double> obs(size_t(m.obs_dim)), action(size_t(m.action_dim));
     p.reset();
+    std::vector<double> applied;  // the previous step's action
     for (int t = 0; t < 5; ++t) {
       for (double& x : obs) x = rng.normal();
       p.act(obs.data(), action.data());
       const std::vector<double> state(p.state().begin(), p.state().end());
+      if (m.mean_offset == MeanOffset::last_action && t > 0) {  // the offset is the action applied last
+        const int newest = m.stack * m.obs_dim + (m.stack - 1) * m.action_dim;
+        for (int j = 0; j < m.action_dim; ++j) ASSERT_EQ(state[size_t(newest + j)], applied[size_t(j)]);
+      }
+      applied = action;
       const std::vector<double> mu = reference_mean(m, state);
       for (int j = 0; j < m.action_dim; ++j) {
         EXPECT_NEAR(p.mean()[j], mu[j], 1e-5 * (1 + std::fabs(mu[j]))) << "step " << t << " action " << j;

@@ -133,4 +133,24 @@ TEST(DeployExport, LipsNetActorsGiveLibTorchsActions) {
   }
 }
 
+// An integrator actor (network.mean_offset = last_action): the file is version 4 and the runtime
+// adds the action it applied last, as LibTorch adds the state's newest action frame.
+TEST(DeployExport, IntegratorActorGivesLibTorchsActions) {
+  const std::string dir = fresh_dir("integrator"), file = dir + "/policy.sapps";
+  ASSERT_EQ(run_cli("train --seed 2 --out " + dir + kTinyAo + " --set network.mean_offset=last_action").code, 0);
+  const auto ex = run_cli("export --checkpoint " + dir + "/checkpoint.pt --out " + file);
+  ASSERT_EQ(ex.code, 0) << ex.out;
+  EXPECT_EQ(ex.last["mean_offset"], "last_action");
+  EXPECT_EQ(sapps::read_policy_file(file).mean_offset, sapps::MeanOffset::last_action);
+  const auto [diff, size] = largest_difference(dir + "/checkpoint.pt", file, 3);
+  EXPECT_LT(diff, 1e-5);
+  EXPECT_GT(size, 1e-2) << "the means include the applied actions";
+  std::cout << "integrator: largest |Δμ| " << diff << ", largest |μ| " << size << "\n";
+  // An mlp network cannot have one (its state holds no action history).
+  const auto mlp = run_cli("train --config quadcopter/ppo --set train.total_steps=20000 --set network.mean_offset=last_action --out " +
+                           fresh_dir("integrator_mlp"));
+  EXPECT_EQ(mlp.code, 2) << mlp.out;
+  EXPECT_NE(mlp.out.find("network.mean_offset"), std::string::npos) << mlp.out;
+}
+
 }  // namespace
