@@ -115,6 +115,8 @@ ActorCriticImpl::ActorCriticImpl(const NetworkConfig& n, const RegulariserConfig
     if (layout.stack <= 0) throw InputError("network.mean_offset = last_action needs a frame-stacked AO state (env.stack > 0)");
     if (layout.act_dim != action_dim) throw InputError("network.mean_offset = last_action: the state's actions are not the policy's");
     last_action_at_ = layout.obs_block() + (layout.stack - 1) * layout.act_dim;  // the frames are oldest first
+    // A marker in the checkpoint, so that --init-from refuses to mix an integrator with a plain actor.
+    register_buffer("mean_offset_last_action", torch::ones({1}));
   } else if (n.mean_offset != "none") {
     throw InputError("unknown network.mean_offset '" + n.mean_offset + "' (none | last_action)");
   }

@@ -69,6 +69,7 @@ struct ActorCriticImpl : torch::nn::Module {
   torch::Tensor std() const { return log_std.exp(); }
   std::vector<torch::Tensor> k_parameters();        // LipsNet's K (own learning rate); empty otherwise
   std::vector<torch::Tensor> other_parameters();
+  bool has_mean_offset() const { return last_action_at_ >= 0; }
 
   NetworkConfig net;
   Trunk actor{nullptr}, critic{nullptr};

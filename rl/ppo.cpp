@@ -198,6 +198,9 @@ void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam&
   } catch (const c10::Error&) {
     throw FileError(path + ": its networks differ from this config's [network] / [regulariser] (--init-from)");
   }
+  torch::Tensor marker;  // the same tensors, another forward: load() does not see a marker it was not asked for
+  if (m.try_read("mean_offset_last_action", marker, /*is_buffer=*/true) != model->has_mean_offset())
+    throw FileError(path + ": its actor's network.mean_offset differs from this config's (--init-from)");
   torch::Tensor sizes;
   const std::vector<int64_t> want = optimiser.group_sizes();
   const bool same_groups = in.try_read("optimiser_groups", sizes) && sizes.numel() == int64_t(want.size()) &&

@@ -144,6 +144,38 @@ TEST(TrainCli, ImitationClonesTheOracleIntoAPpoCheckpoint) {
   EXPECT_EQ(sapps.last.value("key", ""), "regulariser.kind");
 }
 
+// An integrator student (network.mean_offset = last_action: μ = a_{t−1} + the network's correction):
+// it trains, repeats and evaluates as its records say; PPO continues from it only as an integrator,
+// and a plain actor's checkpoint does not start an integrator run (the same tensors, another policy).
+TEST(TrainCli, IntegratorStudentContinuesOnlyAsAnIntegrator) {
+  const std::string tiny = " --config ao/imitation/oracle --set train.envs=4 --set network.hidden=16 --set eval.episodes=2"
+                           " --set imitation.clone_steps=200 --set imitation.rounds=1 --set imitation.round_steps=200"
+                           " --set imitation.epochs=2 --set train.steps_per_epoch=200 --set train.total_steps=400 --seed 4";
+  const std::string integrator = " --set network.mean_offset=last_action";
+  const std::string a = fresh_dir("integrator_a"), plain = fresh_dir("integrator_plain");
+  ASSERT_EQ(run_cli("train" + tiny + integrator + " --out " + a).code, 0);
+  ASSERT_EQ(run_cli("train" + tiny + " --out " + plain).code, 0);
+  const auto rec = records(a);
+  ASSERT_EQ(rec.size(), 2u);
+  EXPECT_NE(rec.back()["test_coupling_mean"], records(plain).back()["test_coupling_mean"]) << "the offset changes the policy";
+  const auto ev = run_cli("eval --checkpoint " + a + "/checkpoint.pt --seed 4");
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_DOUBLE_EQ(ev.last["coupling_mean"].get<double>(), rec.back()["test_coupling_mean"].get<double>());
+  const std::string ppo = "train --config ao/imitation/sapps --set train.envs=4 --set ppo.steps_per_collect=40"
+                          " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
+                          " --set network.hidden=16 --set eval.episodes=2 --set train.total_steps=80 --seed 4";
+  const auto as_plain = run_cli(ppo + " --init-from " + a + "/checkpoint.pt --out " + fresh_dir("integrator_ft_plain"));
+  EXPECT_EQ(as_plain.code, 2) << as_plain.out;
+  EXPECT_NE(as_plain.out.find("network.mean_offset differs"), std::string::npos) << as_plain.out;
+  const auto from_plain = run_cli(ppo + integrator + " --init-from " + plain + "/checkpoint.pt --out " + fresh_dir("integrator_ft_from_plain"));
+  EXPECT_EQ(from_plain.code, 2) << from_plain.out;
+  const std::string ft = fresh_dir("integrator_ft");
+  const auto fine = run_cli(ppo + integrator + " --init-from " + a + "/checkpoint.pt --out " + ft);
+  ASSERT_EQ(fine.code, 0) << fine.out;
+  EXPECT_DOUBLE_EQ(records(ft).front()["test_coupling_mean"].get<double>(), rec.back()["test_coupling_mean"].get<double>())
+      << "epoch 0 of the fine-tuning tests the cloned integrator";
+}
+
 // A teacher dataset (rl/teacher_dataset.hpp): a run records all its data; another clones from the
 // file alone or continues with DAgger rounds of its own; a damaged or foreign file is refused before
 // anything is made, with the byte of the defect.
