@@ -319,6 +319,9 @@ void validate_train_config(const TrainConfig& c) {
   if (c.network.kind == "ao" && c.network.max_action <= 0)
     throw ConfigError("network.max_action", "must be > 0 with network.kind = ao (mean = max_action·tanh), got " +
                                                 format_number(c.network.max_action));
+  if (c.network.mean_offset != "none" && c.train.algorithm != "ppo" && c.train.algorithm != "imitation")
+    throw ConfigError("network.mean_offset", "is an option of the [network] actor (ppo, imitation); " + c.train.algorithm +
+                                                 " builds its own networks from [offpolicy]");
   if (c.network.kind != "ao" && c.network.mean_offset != "none")
     throw ConfigError("network.mean_offset", "last_action needs network.kind = ao (its state holds the action history), got network.kind = " +
                                                  c.network.kind);

@@ -140,6 +140,12 @@ TEST(TrainConfigErrors, CrossKeyChecks) {
   EXPECT_NO_THROW(load_train_config("ao/v50/ppo", {"network.kind=mlp", "network.max_action=0"}, kConfigDir));
   expect_error([] { load_train_config("ao/v50/lipsnet_g", {"network.kind=mlp"}, kConfigDir); }, "regulariser.kind",
                {"network.kind = ao"});
+  // The integrator's offset reads the AO state's action history, and only the [network] actor has it.
+  expect_error([] { load_train_config("ao/v50/ppo", {"network.kind=mlp", "network.max_action=0", "network.mean_offset=last_action"}, kConfigDir); },
+               "network.mean_offset", {"network.kind = ao"});
+  expect_error([] { load_train_config("offpolicy/halfcheetah/sac", {"network.mean_offset=last_action"}, kConfigDir); },
+               "network.mean_offset", {"[offpolicy]"});
+  EXPECT_NO_THROW(load_train_config("ao/imitation/oracle", {"network.mean_offset=last_action"}, kConfigDir));
   // Consistent changes pass: 40 envs × 10 steps, 4 collects per epoch.
   EXPECT_NO_THROW(load_train_config("ao/v50/ppo", {"train.envs=40", "train.steps_per_epoch=1600", "train.total_steps=1600"},
                                     kConfigDir));
