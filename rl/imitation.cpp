@@ -109,12 +109,16 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
     }
   };
 
-  // Epochs of minibatch MSE between μ(s) and the labels over all data so far; the last epoch's mean loss.
+  // Epochs of minibatch MSE between μ(s) and the labels over all data so far; the last epoch's mean
+  // loss, and into `per_action` its mean squared error per action value (which modes the fit misses).
+  std::vector<double> per_action(static_cast<size_t>(A));
   auto fit = [&]() {
     const int64_t n = int64_t(labels.size()) / A;
     std::vector<int64_t> order(static_cast<size_t>(n));
     double last = 0;
+    torch::Tensor squared = torch::zeros({A}, torch::kFloat64);
     for (int e = 0; e < im.epochs; ++e) {
+      const bool last_epoch = e + 1 == im.epochs;
       std::iota(order.begin(), order.end(), 0);
       for (int64_t i = n - 1; i > 0; --i) std::swap(order[size_t(i)], order[size_t(rng.next_u64() % uint64_t(i + 1))]);
       double sum = 0;
@@ -129,7 +133,9 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
           std::copy_n(states.data() + k * S, S, px + r * S);
           std::copy_n(labels.data() + k * A, A, py + r * A);
         }
-        const torch::Tensor loss = torch::mse_loss(model->mean(x), y);
+        const torch::Tensor mu = model->mean(x);
+        const torch::Tensor loss = torch::mse_loss(mu, y);
+        if (last_epoch) squared += (mu.detach() - y).square().sum(0).to(torch::kFloat64);
         adam.zero_grad();
         loss.backward();
         adam.step();
@@ -137,6 +143,8 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
       }
       last = batches ? sum / double(batches) : 0;
     }
+    const double* sq = squared.data_ptr<double>();
+    for (int j = 0; j < A; ++j) per_action[size_t(j)] = n > 0 ? sq[j] / double(n) : 0;
     return last;
   };
 
@@ -151,6 +159,19 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
     for (float v : labels) m1 += v, m2 += double(v) * v;
     m1 /= double(labels.size()), m2 /= double(labels.size());
     rec["label_variance"] = m2 - m1 * m1;
+    // Per action value: the fit's error (last epoch) beside the labels' own variance.
+    std::vector<double> column_variance(static_cast<size_t>(A));
+    const int64_t rows = int64_t(labels.size()) / A;
+    for (int j = 0; j < A; ++j) {
+      double c1 = 0, c2 = 0;
+      for (int64_t r = 0; r < rows; ++r) {
+        const double v = labels[size_t(r * A + j)];
+        c1 += v, c2 += v * v;
+      }
+      column_variance[size_t(j)] = rows > 0 ? c2 / double(rows) - (c1 / double(rows)) * (c1 / double(rows)) : 0;
+    }
+    rec["loss_bc_per_action"] = per_action;
+    rec["label_variance_per_action"] = column_variance;
     if (evaluate) {
       summary.last_eval = evaluate(student);
       EpochLog::add_test(rec, summary.last_eval);

@@ -113,6 +113,22 @@ TEST(TrainCli, ImitationClonesTheOracleIntoAPpoCheckpoint) {
   for (size_t r = 0; r < rec.size(); ++r) {
     EXPECT_EQ(rec[r]["dataset"], 200 * int(r + 1)) << r;
     EXPECT_GT(rec[r]["label_variance"].get<double>(), 0) << r;
+    // Per action value (9 modes): the fit's error and the labels' variance; the pooled variance holds
+    // the columns' variances and the spread of their means.
+    ASSERT_EQ(rec[r]["loss_bc_per_action"].size(), 9u) << r;
+    ASSERT_EQ(rec[r]["label_variance_per_action"].size(), 9u) << r;
+    double error = 0, variance = 0;
+    for (int j = 0; j < 9; ++j) {
+      EXPECT_GE(rec[r]["loss_bc_per_action"][j].get<double>(), 0) << r;
+      EXPECT_GE(rec[r]["label_variance_per_action"][j].get<double>(), 0) << r;
+      error += rec[r]["loss_bc_per_action"][j].get<double>() / 9, variance += rec[r]["label_variance_per_action"][j].get<double>() / 9;
+    }
+    EXPECT_LE(variance, rec[r]["label_variance"].get<double>() * (1 + 1e-9)) << r;
+    EXPECT_GT(variance, 0) << r;
+    // Round 0 fits its 200 rows in one minibatch: the per-action errors average to that batch's loss.
+    if (r == 0) {
+      EXPECT_NEAR(error, rec[r]["loss_bc"].get<double>(), 1e-5 * rec[r]["loss_bc"].get<double>());
+    }
     EXPECT_TRUE(rec[r]["test_coupling_mean"].is_number()) << r;
   }
   EXPECT_EQ(records(b), rec);
