@@ -154,22 +154,22 @@ TrainSummary train_imitation(const PpoRun& run, const ImitationConfig& im, Vecto
     nlohmann::json rec = log.begin(round, steps);
     rec["loss_bc"] = loss;
     rec["dataset"] = int64_t(labels.size()) / A;
-    // The labels' variance per action value: the loss a student that ignored its observations would have.
+    // One pass over the labels, by column: each action value's variance (beside the fit's error per
+    // action value), and the pooled variance — the loss a student that ignored its observations would have.
+    const int64_t rows = int64_t(labels.size()) / A;
+    std::vector<double> c1(static_cast<size_t>(A), 0.0), c2(static_cast<size_t>(A), 0.0), column_variance(static_cast<size_t>(A), 0.0);
+    for (int64_t r = 0; r < rows; ++r)
+      for (int j = 0; j < A; ++j) {
+        const double v = labels[size_t(r * A + j)];
+        c1[size_t(j)] += v, c2[size_t(j)] += v * v;
+      }
     double m1 = 0, m2 = 0;
-    for (float v : labels) m1 += v, m2 += double(v) * v;
+    for (int j = 0; j < A; ++j) {
+      m1 += c1[size_t(j)], m2 += c2[size_t(j)];
+      if (rows > 0) column_variance[size_t(j)] = c2[size_t(j)] / double(rows) - std::pow(c1[size_t(j)] / double(rows), 2);
+    }
     m1 /= double(labels.size()), m2 /= double(labels.size());
     rec["label_variance"] = m2 - m1 * m1;
-    // Per action value: the fit's error (last epoch) beside the labels' own variance.
-    std::vector<double> column_variance(static_cast<size_t>(A));
-    const int64_t rows = int64_t(labels.size()) / A;
-    for (int j = 0; j < A; ++j) {
-      double c1 = 0, c2 = 0;
-      for (int64_t r = 0; r < rows; ++r) {
-        const double v = labels[size_t(r * A + j)];
-        c1 += v, c2 += v * v;
-      }
-      column_variance[size_t(j)] = rows > 0 ? c2 / double(rows) - (c1 / double(rows)) * (c1 / double(rows)) : 0;
-    }
     rec["loss_bc_per_action"] = per_action;
     rec["label_variance_per_action"] = column_variance;
     if (evaluate) {
