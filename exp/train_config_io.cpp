@@ -75,6 +75,8 @@ std::vector<ConfigKey<TrainConfig>> train_keys() {
     KEY(ppo, repeat_per_collect, closed(1, 10'000), "", "passes over each collected batch"),
     KEY(ppo, batch_size, closed(1, 10'000'000), "", "minibatch size; the remainder joins the last minibatch, and a batch smaller than 2·batch_size is one minibatch"),
     KEY(ppo, action_bound_method, {}, "clip|none", "clip: the env receives clip(sample, low, high) (the reference); none: the raw sample"),
+    KEY(ppo, reset_log_std, {}, "", "with --init-from: log σ starts at network.log_std_init instead of the checkpoint's (a cloned actor's σ was never trained)"),
+    KEY(ppo, critic_warmup_steps, closed(0, 1e12), "", "env steps at the start during which only the critic learns (the actor's loss terms left out): a critic fitted to a cloned actor before the actor moves"),
 
     // [regulariser]
     KEY(regulariser, kind, {}, "none|sapps|caps|lipsnet_g|lipsnet_l", "smoothness term added to every minibatch loss; lipsnet_* put a LipsNet block on the actor's combiner (R§3)"),

@@ -182,7 +182,8 @@ class ModelPolicy : public PolicyView {
 
 // PpoRun::init_from: the networks, the Adam state and the return statistics of another run's
 // checkpoint, which must have the same state and action sizes and the same networks.
-void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam& optimiser, RunningMeanStd& ret_rms) {
+void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam& optimiser, RunningMeanStd& ret_rms,
+                const PpoRun& run) {
   torch::serialize::InputArchive in;
   load_verified_archive(in, path);
   torch::Tensor layout;
@@ -217,6 +218,10 @@ void start_from(const std::string& path, int S, int A, ActorCritic& model, Adam&
   in.read("ret_rms", r);
   const auto v = read_f64s(r);
   ret_rms.mean = v[0], ret_rms.var = v[1], ret_rms.count = v[2];
+  if (run.ppo.reset_log_std) {
+    torch::NoGradGuard no_grad;
+    model->log_std.fill_(run.network.log_std_init);
+  }
 }
 
 TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& evaluate, const EpochSink& on_epoch,
@@ -335,7 +340,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     replay = ReplayLog(replay_path, replay_bytes);
     summary.resumed_from_epoch = epoch;
   } else {
-    if (!run.init_from.empty()) start_from(run.init_from, S, A, model, *optimiser, ret_rms);
+    if (!run.init_from.empty()) start_from(run.init_from, S, A, model, *optimiser, ret_rms, run);
     if (!replay_path.empty()) replay = ReplayLog(replay_path, -1);
   }
 
@@ -512,6 +517,7 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
     }
 
     // ---- learn: repeat_per_collect passes over shuffled minibatches ----
+    const bool actor_learns = steps > P.critic_warmup_steps;  // ppo.critic_warmup_steps: the critic alone first
     std::vector<int64_t> perm(B);
     int64_t minibatch_in_collect = 0;
     for (int rep = 0; rep < P.repeat_per_collect; ++rep) {
@@ -586,6 +592,10 @@ TrainSummary train_ppo(const PpoRun& run, VectorEnv& envs, const Evaluator& eval
             } else {
               out.vf = (ret - value).pow(2).mean();
             }
+          }
+          if (!actor_learns) {
+            if (part.critic_n > 0) out.loss = whole ? P.vf_coef * out.vf : (P.vf_coef * out.vf) * out.critic_weight;
+            return out;  // a shard without critic rows has no loss: its gradients stay undefined
           }
           if (whole) {  // one shard: the loss exactly as written (and rounded) before shards existed
             out.loss = out.clip + P.vf_coef * out.vf - P.ent_coef * out.entropy;

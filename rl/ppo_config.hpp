@@ -40,6 +40,12 @@ struct PpoConfig {
   int repeat_per_collect = 20;
   int batch_size = 128;
   std::string action_bound_method = "clip";  // clip: the env receives clip(sample, low, high) (the reference); none
+  // Fine-tuning a cloned actor (train --init-from): its σ was never trained and its critic never
+  // fitted. reset_log_std: log σ starts at network.log_std_init, not at the checkpoint's.
+  // critic_warmup_steps: until the run has collected more env steps than this, only the critic
+  // learns (the actor's clip, entropy and smoothness terms are left out of the loss).
+  bool reset_log_std = false;
+  int64_t critic_warmup_steps = 0;
 };
 
 // Which smoothness term is added to every minibatch loss.

@@ -313,9 +313,9 @@ TEST(TrainPresets, MandatoryKeysExist) {
   for (const char* key : {"train.total_steps", "train.threads", "train.learner_threads", "train.envs", "eval.episodes", "env.preset", "env.stack",
                           "ppo.lr", "regulariser.kind", "sapps.epsilon", "caps.noise_on", "lipsnet.apply_k_regulariser"})
     EXPECT_NE(std::find(keys.begin(), keys.end(), key), keys.end()) << key;
-  // One entry per member: env 3, plant 8, offpolicy 27, network 7, ppo 18, regulariser 1, sapps 5, caps 4, lipsnet 6,
+  // One entry per member: env 3, plant 8, offpolicy 27, network 7, ppo 20, regulariser 1, sapps 5, caps 4, lipsnet 6,
   // imitation 11, train 7, eval 3.
-  EXPECT_EQ(keys.size(), 100u);
+  EXPECT_EQ(keys.size(), 102u);
   std::vector<std::string> sorted = keys;
   std::sort(sorted.begin(), sorted.end());
   EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "duplicate key";
