@@ -390,8 +390,12 @@ void check_run_logs(const ReportTable& t) {
         if (!j.contains("steps") || !j["steps"].is_number_integer()) throw FileError(where + ": no integer 'steps'");
         if (j["epoch"].get<int>() <= previous) throw FileError(where + ": epoch " + j["epoch"].dump() + " out of order");
         previous = j["epoch"].get<int>();
+        // Numbers, nulls, and arrays of numbers (an imitation run's per-action records); the
+        // curves read only the numbers.
+        auto numeric = [](const nlohmann::json& x) { return x.is_number() || x.is_null(); };
         for (const auto& [k, v] : j.items())
-          if (!v.is_number() && !v.is_null()) throw FileError(where + ": '" + k + "' is not a number");
+          if (!numeric(v) && !(v.is_array() && std::all_of(v.begin(), v.end(), [](const nlohmann::json& e) { return e.is_number(); })))
+            throw FileError(where + ": '" + k + "' is not a number (nor an array of numbers)");
       }
       if (previous < 0) throw FileError(file + ": no epoch records");
     }
