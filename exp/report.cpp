@@ -392,9 +392,9 @@ void check_run_logs(const ReportTable& t) {
         previous = j["epoch"].get<int>();
         // Numbers, nulls, and arrays of numbers (an imitation run's per-action records); the
         // curves read only the numbers.
-        auto numeric = [](const nlohmann::json& x) { return x.is_number() || x.is_null(); };
+        auto is_number = [](const nlohmann::json& x) { return x.is_number(); };
         for (const auto& [k, v] : j.items())
-          if (!numeric(v) && !(v.is_array() && std::all_of(v.begin(), v.end(), [](const nlohmann::json& e) { return e.is_number(); })))
+          if (!v.is_number() && !v.is_null() && !(v.is_array() && std::all_of(v.begin(), v.end(), is_number)))
             throw FileError(where + ": '" + k + "' is not a number (nor an array of numbers)");
       }
       if (previous < 0) throw FileError(file + ": no epoch records");

@@ -204,31 +204,28 @@ TEST(TrainCli, FineTuningResetsSigmaAndWarmsTheCriticBeforeTheActorMoves) {
                 .code,
             0);
   const double cloned = records(a).back()["test_coupling_mean"].get<double>();
+  const std::string ppo = "train --config ao/imitation/ppo --set train.envs=4 --set ppo.steps_per_collect=40"
+                          " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
+                          " --set network.hidden=16 --set eval.episodes=2 --set network.log_std_init=-3"
+                          " --set ppo.critic_warmup_steps=80 --seed 7 --init-from " + a + "/checkpoint.pt";
+  // The Gaussian policy's entropy over its 9 actions at log σ = p.
+  auto entropy_at = [](double p) { return 9 * (0.5 + 0.5 * std::log(2 * M_PI) + p); };
   const std::string ft = fresh_dir("warmup_ft");
-  const auto fine = run_cli("train --config ao/imitation/ppo --set train.envs=4 --set ppo.steps_per_collect=40"
-                            " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
-                            " --set network.hidden=16 --set eval.episodes=2 --set train.total_steps=240 --set ppo.lr=1e-3"
-                            " --set episode.flat_mirror_at_reset=true --set ppo.reset_log_std=true --set network.log_std_init=-3"
-                            " --set ppo.critic_warmup_steps=80 --seed 7 --init-from " + a + "/checkpoint.pt --out " + ft);
+  const auto fine = run_cli(ppo + " --set train.total_steps=240 --set ppo.lr=1e-3 --set episode.flat_mirror_at_reset=true"
+                                  " --set ppo.reset_log_std=true --out " + ft);
   ASSERT_EQ(fine.code, 0) << fine.out;
   const auto rec = records(ft);
   ASSERT_EQ(rec.size(), 4u);  // epoch 0 (the cloned actor), then 80, 160, 240 steps
-  const double entropy_at_sigma = 9 * (0.5 + 0.5 * std::log(2 * M_PI) - 3.0);  // 9 actions, log σ = −3
   EXPECT_DOUBLE_EQ(rec[0]["test_coupling_mean"].get<double>(), cloned);
   EXPECT_DOUBLE_EQ(rec[1]["test_coupling_mean"].get<double>(), cloned) << "the first 80 steps train the critic alone";
-  EXPECT_NEAR(rec[1]["entropy"].get<double>(), entropy_at_sigma, 1e-5) << "σ from network.log_std_init, not trained yet";
+  EXPECT_NEAR(rec[1]["entropy"].get<double>(), entropy_at(-3.0), 1e-5) << "σ from network.log_std_init, not trained yet";
   EXPECT_GT(rec[1]["loss_vf"].get<double>(), 0.0);
   EXPECT_NE(rec[3]["test_coupling_mean"].get<double>(), cloned) << "after the warm-up the actor moves";
   EXPECT_NE(rec[3]["entropy"].get<double>(), rec[1]["entropy"].get<double>()) << "and so does σ";
   // Without the reset, σ is the checkpoint's (the imitation preset's log σ = −0.5).
   const std::string kept = fresh_dir("warmup_kept");
-  ASSERT_EQ(run_cli("train --config ao/imitation/ppo --set train.envs=4 --set ppo.steps_per_collect=40"
-                    " --set train.steps_per_epoch=80 --set ppo.batch_size=20 --set ppo.repeat_per_collect=2"
-                    " --set network.hidden=16 --set eval.episodes=2 --set train.total_steps=80 --set network.log_std_init=-3"
-                    " --set ppo.critic_warmup_steps=80 --seed 7 --init-from " + a + "/checkpoint.pt --out " + kept)
-                .code,
-            0);
-  EXPECT_NEAR(records(kept)[1]["entropy"].get<double>(), 9 * (0.5 + 0.5 * std::log(2 * M_PI) - 0.5), 1e-5);
+  ASSERT_EQ(run_cli(ppo + " --set train.total_steps=80 --out " + kept).code, 0);
+  EXPECT_NEAR(records(kept)[1]["entropy"].get<double>(), entropy_at(-0.5), 1e-5);
 }
 
 // A teacher dataset (rl/teacher_dataset.hpp): a run records all its data; another clones from the
